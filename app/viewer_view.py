@@ -1,0 +1,287 @@
+"""One browser tab's 3-D view of one swing: scene nodes, GUI and playback.
+
+Everything here is client-scoped (``client.scene`` / ``client.gui``): a viser page shows one
+scene, and each coach's tab must show only the swing its link authorised.  Animation moves a
+few handles (chain line points, joint spheres) per frame instead of resending geometry.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import viser
+
+from app.viewer_scene import SEGMENTS, Motion, SwingScene
+
+# Segment colours (RGB) of the fitted swing and the near-optimal one: shoulders, arms, grip,
+# lower shaft.  Lines are drawn unlit, so these exact colours reach the screen (tests count them).
+PALETTES: dict[str, tuple[tuple[int, int, int], ...]] = {
+    "fitted": ((230, 120, 20), (30, 80, 230), (20, 170, 60), (200, 20, 200)),
+    "near-optimal": ((150, 90, 40), (90, 160, 255), (120, 220, 120), (255, 120, 255)),
+}
+HEAD_COLOUR = (220, 20, 20)
+RECORDED_COLOUR = (10, 10, 10)
+PLANE_COLOUR = (120, 170, 230)
+SEGMENT_THICKNESS = {"shoulders": 0.05, "arms": 0.04, "grip": 0.025, "shaft": 0.02}
+SPEEDS = {"1x (real time)": 1.0, "0.25x": 0.25, "0.1x": 0.1, "0.05x": 0.05, "0.02x": 0.02}
+DEFAULT_SPEED = "0.1x"
+PLOT_MIN_INTERVAL = 0.08  # s between uPlot cursor updates while playing: the plots are heavier
+
+
+def speed_colours(speed: np.ndarray) -> np.ndarray:
+    """Blue (slow) through yellow to red (fastest) for each speed, as uint8 RGB (n, 3)."""
+    top = float(np.max(speed)) if len(speed) and np.max(speed) > 0 else 1.0
+    s = np.clip(np.asarray(speed, dtype=float) / top, 0.0, 1.0)
+    stops = np.array([[40, 60, 220], [40, 200, 220], [250, 220, 30], [230, 30, 20]], dtype=float)
+    pos = s * (len(stops) - 1)
+    i = np.minimum(pos.astype(int), len(stops) - 2)
+    f = (pos - i)[:, None]
+    return ((1 - f) * stops[i] + f * stops[i + 1]).astype(np.uint8)
+
+
+def _segments(frame: np.ndarray) -> np.ndarray:
+    """The (4, 2, 3) line segments of one frame's (5, 3) chain points."""
+    return np.stack([frame[:-1], frame[1:]], axis=1).astype(np.float32)
+
+
+class _MotionNodes:
+    """The scene nodes of one motion, grouped under a frame so the group can be moved or hidden."""
+
+    def __init__(self, client: viser.ClientHandle, scene: SwingScene, index: int, motion: Motion) -> None:
+        self.motion = motion
+        root = f"/swing/{index}"
+        palette = PALETTES.get(motion.label, PALETTES["fitted"])
+        self.frame = client.scene.add_frame(root, show_axes=False)
+        # One line-segments node per segment: each keeps its own thickness.
+        self.lines = [
+            client.scene.add_line_segments(
+                f"{root}/{name}",
+                points=_segments(motion.points[0])[k : k + 1],
+                colors=palette[k],
+                thickness=SEGMENT_THICKNESS[name],
+            )
+            for k, name in enumerate(SEGMENTS)
+        ]
+        self.joints = [
+            client.scene.add_icosphere(f"{root}/joint{k}", radius=0.025, color=(60, 60, 60), position=motion.points[0, k])
+            for k in range(1, 4)
+        ]
+        self.head = client.scene.add_icosphere(f"{root}/head", radius=0.045, color=HEAD_COLOUR, position=motion.points[0, 4])
+        head = motion.points[:, 4]
+        colours = speed_colours(motion.head_speed)
+        self.trace = client.scene.add_line_segments(
+            f"{root}/trace",
+            points=np.stack([head[:-1], head[1:]], axis=1),
+            colors=np.stack([colours[:-1], colours[1:]], axis=1),
+            thickness=0.012,
+        )
+        # Labels of overlaid swings are stacked so they do not print over each other.
+        top = motion.points[:, :, 2].max() + 0.25 + 0.18 * index
+        speed = f"{motion.impact_speed:.1f} m/s at impact" if motion.impact_speed else ""
+        self.label = client.scene.add_label(f"{root}/label", f"{motion.label} {speed}", position=(0.0, 0.0, top))
+        self.plane = _add_plane(client, f"{root}/plane", scene)
+        self.index = 0
+
+    def show(self, t: float) -> None:
+        i = self.motion.index_at(t)
+        if i == self.index:
+            return
+        self.index = i
+        frame = self.motion.points[i]
+        segs = _segments(frame)
+        for k, line in enumerate(self.lines):
+            line.points = segs[k : k + 1]
+        for k, joint in enumerate(self.joints, start=1):
+            joint.position = frame[k]
+        self.head.position = frame[4]
+
+
+def _add_plane(client: viser.ClientHandle, name: str, scene: SwingScene) -> viser.MeshHandle:
+    """The swing plane as a translucent quad spanning everything drawn, plus a margin."""
+    lo, hi = scene.extent()
+    margin = 0.3
+    c, s = np.cos(scene.phi), np.sin(scene.phi)
+    # Plane z of lab points: z_lab = z cos(phi); use it (not y_lab) unless the plane is horizontal.
+    zs = np.array([lo[2], hi[2]]) / c if c > 1e-6 else -np.array([hi[1], lo[1]]) / s
+    y0, y1 = lo[0] - margin, hi[0] + margin
+    z0, z1 = zs.min() - margin, zs.max() + margin
+    corners = [(y0, z0), (y1, z0), (y1, z1), (y0, z1)]
+    verts = np.array([[y, -z * s, z * c] for y, z in corners], dtype=np.float32)
+    faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
+    return client.scene.add_mesh_simple(
+        name, verts, faces, color=PLANE_COLOUR, opacity=0.18, side="double", cast_shadow=False, receive_shadow=False
+    )
+
+
+class _TimePlot:
+    """A uPlot chart of one motion's channels with a vertical line at the time cursor."""
+
+    def __init__(
+        self, client: viser.ClientHandle, motion: Motion, title: str,
+        channels: list[tuple[str, np.ndarray, str]], t_end: float,
+    ) -> None:
+        self.t = motion.t
+        self.values = [v for _, v, _ in channels]
+        lo = float(min(v.min() for v in self.values))
+        hi = float(max(v.max() for v in self.values))
+        pad = 0.05 * (hi - lo or 1.0)
+        self.lo, self.hi = lo - pad, hi + pad
+        series: list[viser.uplot.Series] = [{"label": "t (s)"}]
+        series += [{"label": label, "stroke": stroke, "width": 2} for label, _, stroke in channels]
+        series.append({"label": "now", "stroke": "#333", "width": 1, "points": {"show": False}})
+        self.handle = client.gui.add_uplot(
+            data=self._data(0.0),
+            series=tuple(series),
+            title=title,
+            scales={"x": {"time": False, "auto": False, "range": (0.0, t_end)},
+                    "y": {"auto": False, "range": (self.lo, self.hi)}},
+            aspect=1.6,
+        )
+
+    def _data(self, tc: float) -> tuple[np.ndarray, ...]:
+        # Insert two samples at the cursor time: the channels take their interpolated values
+        # there, the cursor series is NaN elsewhere and spans lo..hi at the cursor.
+        k = int(np.searchsorted(self.t, tc))
+        x = np.insert(self.t, k, [tc, tc])
+        cols = [np.insert(v, k, np.interp([tc, tc], self.t, v)) for v in self.values]
+        cursor = np.full(len(x), np.nan)
+        cursor[k], cursor[k + 1] = self.lo, self.hi
+        return (x, *cols, cursor)
+
+    def show(self, t: float) -> None:
+        self.handle.data = self._data(min(t, float(self.t[-1])))
+
+
+class SwingView:
+    """The whole page for one client: scene, GUI, playback state."""
+
+    def __init__(self, client: viser.ClientHandle, scene: SwingScene) -> None:
+        self.client = client
+        self.scene = scene
+        self._lock = threading.Lock()
+        self.playing = False
+        self._last_tick = time.monotonic()
+        self._last_plot = 0.0
+
+        lo, hi = scene.extent()
+        client.scene.add_grid(
+            "/ground", width=6.0, height=6.0, plane="xy",
+            position=(float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, scene.ground_z),
+            cell_size=0.25, section_size=1.0,
+        )
+        self.nodes = [_MotionNodes(client, scene, i, m) for i, m in enumerate(scene.motions)]
+        self.recorded = None
+        if scene.recorded:
+            self.recorded = client.scene.add_point_cloud(
+                "/recorded",
+                points=np.concatenate(list(scene.recorded.values())).astype(np.float32),
+                colors=RECORDED_COLOUR,
+                point_size=0.03,
+                point_shape="circle",
+            )
+        self._build_gui()
+        self._set_camera()
+        self._apply_layout()
+        self.show(0.0, force_plots=True)
+
+    # -- GUI -----------------------------------------------------------------------------
+    def _build_gui(self) -> None:
+        gui = self.client.gui
+        lines = [f"### {self.scene.title}"]
+        for m in self.scene.motions:
+            if m.impact_speed:
+                lines.append(f"- **{m.label}**: {m.impact_speed:.2f} m/s at impact")
+        gui.add_markdown("\n".join(lines))
+        with gui.add_folder("Playback"):
+            self.buttons = gui.add_button_group("Playback", ("Play", "Pause"))
+            self.buttons.on_click(self._on_button)
+            self.time = gui.add_slider("Time (s)", min=0.0, max=round(self.scene.t_end, 3), step=0.001, initial_value=0.0)
+            self.time.on_update(lambda _: self.show(self.time.value))
+            self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=DEFAULT_SPEED)
+            self.loop = gui.add_checkbox("Loop", initial_value=True)
+        with gui.add_folder("Show"):
+            self.layout = gui.add_dropdown("Layout", ("overlay", "side by side"), initial_value="overlay")
+            self.layout.on_update(lambda _: self._apply_layout())
+            self.toggles = []
+            for nodes in self.nodes:
+                box = gui.add_checkbox(f"{nodes.motion.label} swing", initial_value=True)
+                box.on_update(lambda _: self._apply_layout())
+                self.toggles.append(box)
+            self.show_trace = gui.add_checkbox("Head trace (colour = speed)", initial_value=True)
+            self.show_trace.on_update(lambda _: self._apply_layout())
+            self.show_recorded = gui.add_checkbox("Recorded points", initial_value=True, disabled=self.recorded is None)
+            self.show_recorded.on_update(lambda _: self._apply_layout())
+            self.show_plane = gui.add_checkbox("Swing plane", initial_value=True)
+            self.show_plane.on_update(lambda _: self._apply_layout())
+        t_end = self.scene.t_end
+        self.plots: list[_TimePlot] = []
+        for m in self.scene.motions:
+            with gui.add_folder(f"{m.label}: torques and speeds", expand_by_default=m is self.scene.motions[0]):
+                torques = [
+                    ("shoulder τ_s (N m)", m.torques["tau_s"], "#e0781e"),
+                    ("arm τ_a (N m)", m.torques["tau_a"], "#1e50e6"),
+                    ("wrist τ_w (N m)", m.torques["tau_w"], "#14aa3c"),
+                ]
+                self.plots.append(_TimePlot(self.client, m, f"{m.label} torques", torques, t_end))
+                speeds = [("club head (m/s)", m.head_speed, "#d01414"), ("wrist (m/s)", m.wrist_speed, "#555555")]
+                self.plots.append(_TimePlot(self.client, m, f"{m.label} speeds", speeds, t_end))
+
+    def _on_button(self, event: viser.GuiEvent) -> None:
+        self.playing = self.buttons.value == "Play"
+        self._last_tick = time.monotonic()
+
+    def _set_camera(self) -> None:
+        lo, hi = self.scene.extent()
+        centre = (lo + hi) / 2
+        size = float(np.max(hi - lo))
+        # Face-on, from the ball's side, a little above: the view a coach films from.
+        self.client.camera.up_direction = (0.0, 0.0, 1.0)
+        self.client.camera.position = centre + np.array([0.3 * size, 1.6 * size, 0.35 * size])
+        self.client.camera.look_at = centre
+
+    def _apply_layout(self) -> None:
+        lo, hi = self.scene.extent()
+        offset = float(hi[0] - lo[0]) + 0.6 if self.layout.value == "side by side" else 0.0
+        first_visible = True
+        with self.client.atomic():
+            for i, (nodes, box) in enumerate(zip(self.nodes, self.toggles)):
+                nodes.frame.position = (i * offset, 0.0, 0.0)
+                nodes.frame.visible = box.value
+                nodes.trace.visible = self.show_trace.value
+                # Overlaid planes would stack their opacity: draw one unless side by side.
+                nodes.plane.visible = self.show_plane.value and (offset > 0 or first_visible)
+                first_visible = first_visible and not box.value
+            if self.recorded is not None:
+                self.recorded.visible = self.show_recorded.value and self.toggles[0].value
+
+    # -- playback ------------------------------------------------------------------------
+    def show(self, t: float, force_plots: bool = False) -> None:
+        with self._lock:
+            with self.client.atomic():
+                for nodes in self.nodes:
+                    nodes.show(t)
+            now = time.monotonic()
+            if force_plots or not self.playing or now - self._last_plot >= PLOT_MIN_INTERVAL:
+                self._last_plot = now
+                for plot in self.plots:
+                    plot.show(t)
+
+    def tick(self) -> None:
+        """Advance the time cursor by the wall time since the last tick, scaled by the speed."""
+        now = time.monotonic()
+        dt, self._last_tick = now - self._last_tick, now
+        if not self.playing:
+            return
+        t = self.time.value + dt * SPEEDS[self.speed.value]
+        if t > self.scene.t_end:
+            if self.loop.value:
+                t = 0.0
+            else:
+                t, self.playing = self.scene.t_end, False
+        self.time.value = t  # runs the slider's callback, which shows the frame
+
+    def head_position(self, index: int = 0) -> np.ndarray:
+        """Where motion ``index``'s club head is drawn now (lab, without the layout offset)."""
+        return np.asarray(self.nodes[index].head.position)
