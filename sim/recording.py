@@ -1,0 +1,481 @@
+"""Recorded swings: wrist, club-head (and shoulder) positions in the swing plane.
+
+A :class:`Recording` holds what a fit compares a model with: times ``t`` (s) from the start
+of the downswing, nominally every 10 ms, and positions in swing-plane coordinates (m) with
+origin n0 (Sharp's hub, at the base of the neck), ``y`` horizontal toward the target and
+``z`` up the inclined plane.  It is read from CSV, from JSON (2-D, or 3-D lab markers, whose
+plane is fitted here) and validated on construction so that nothing downstream meets a
+recording no golfer could have produced.
+
+Angle convention (shared by the whole project): a direction at angle θ is
+``(sin θ, -cos θ)`` in (y, z); θ = 0 hangs straight down and θ grows in the downswing sense.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+MAX_SAMPLES = 100_000
+MIN_SAMPLES = 8
+COLUMNS = ("t", "wrist_y", "wrist_z", "club_y", "club_z")
+SHOULDER_COLUMNS = ("shoulder_y", "shoulder_z")
+
+# Time base: a motion-capture clock drops or doubles frames; more than 10 % jitter in the
+# spacing means samples are missing, and a fit would weight the swing unevenly.
+SPACING_TOLERANCE = 0.10
+
+# Segment lengths (m) a human arm and a golf club can have, with margin for marker
+# placement (markers sit on the skin and shaft, a few cm off the joint centres):
+# - wrist to club-face centre: the paper's golfers have |z5| = 1.06-1.10 m; a lob wedge's
+#   face is about 0.8 m below the wrist, a 48 in long-drive driver about 1.2 m; 0.5 m admits
+#   junior clubs.
+CLUB_LENGTH = (0.5, 1.6)
+# - n0 to wrist: arm length (shoulder joint to wrist, |z2| = 0.72-0.85 m in the paper) plus
+#   or minus the shoulder joint's distance from n0 (about 0.2 m, half the shoulder breadth).
+HUB_WRIST = (0.3, 1.3)
+# - shoulder joint to wrist: the arm itself, children to the tallest adults.
+ARM_LENGTH = (0.4, 1.1)
+# - n0 to shoulder joint: half the biacromial breadth is 0.17-0.23 m in adults.
+HUB_SHOULDER_MAX = 0.5
+# A club is rigid and the lead arm nearly straight: shaft flex shortens the wrist-to-head
+# chord by well under 1 cm.  A length whose spread (max - min) exceeds 25 % of its median is
+# a swapped or mislabelled marker, not a swing.
+RIGIDITY_TOLERANCE = 0.25
+
+# The swing plane contains the target line to within the stance's few tens of degrees; a
+# plane whose horizontal is further than 45 deg from lab x means the lab axes are mislabelled.
+MAX_PLANE_YAW_COS = math.cos(math.radians(45.0))
+
+
+class RecordingError(ValueError):
+    """A recording that cannot be read or could not come from a golfer.
+
+    ``row`` is the 1-based data row (sample) number or None, ``field`` the column or key
+    name (for segment checks the marker at fault: ``wrist``, ``club``, ``shoulder``) or None;
+    ``problem`` is the message alone.  ``str()`` reads "row 7, column club_z: <problem>".
+    """
+
+    def __init__(self, problem: str, row: int | None = None, field: str | None = None):
+        self.row = row
+        self.field = field
+        self.problem = problem
+        where = [f"row {row}"] * (row is not None) + [f"column {field}"] * (field is not None)
+        super().__init__(": ".join([", ".join(where), problem]) if where else problem)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=np.float64)
+    a.setflags(write=False)
+    return a
+
+
+def _check_finite(a: np.ndarray, names: tuple[str, ...] | str) -> None:
+    """Raise naming the first non-finite value; ``names`` per column or one for the array."""
+    bad = ~np.isfinite(a)
+    if bad.any():
+        index = np.argwhere(bad)[0]
+        name = names if isinstance(names, str) else names[index[1]]
+        value = float(a[tuple(index)])
+        raise RecordingError(f"{value!r} is not finite", row=int(index[0]) + 1, field=name)
+
+
+def _is_number_type(k: type) -> bool:
+    return issubclass(k, (int, float, np.integer, np.floating)) and not issubclass(
+        k, (bool, np.bool_)
+    )
+
+
+def _is_number(v: Any) -> bool:
+    return _is_number_type(type(v))
+
+
+def _as_points(
+    values: Any, name: str, width: int, n: int | None = None, columns: tuple[str, ...] | None = None
+) -> np.ndarray:
+    """Convert JSON/array data to an (n, width) float array, or (n,) when width is 0.
+
+    ``n`` is the length required (that of ``t``); ``columns`` name the columns in errors.
+    """
+    try:
+        a = np.asarray(values)
+    except ValueError as exc:  # ragged nested lists
+        raise RecordingError(f"rows of unequal shape ({exc})", field=name) from None
+    if a.ndim == 0:
+        raise RecordingError(f"must be a list, got {values!r}", field=name)
+    # Strings and booleans are not measurements even where numpy would coerce them (it reads
+    # [1.0, "x"] as strings and [True, 0.5] as floats), so lists are checked value by value;
+    # the types are collected first because a Python loop over 10^5 rows is slow.
+    if a.size and (a.dtype.kind not in "iuf" or not isinstance(values, np.ndarray)):
+        rows = np.asarray(values, dtype=object).reshape(len(a), -1)
+        if not all(map(_is_number_type, set(map(type, rows.ravel())))):
+            i = next(i for i, row in enumerate(rows) if not all(map(_is_number, row)))
+            v = next(v for v in rows[i] if not _is_number(v))
+            raise RecordingError(f"{v!r} is not a number", row=i + 1, field=name)
+    if a.size and a.dtype.kind not in "iuf":
+        raise RecordingError(f"values of type {a.dtype} are not numbers", field=name)
+    shape = (len(a),) if width == 0 else (len(a), width)
+    if a.ndim != len(shape) or a.shape[1:] != shape[1:]:
+        what = "a list of numbers" if width == 0 else f"a list of [{', '.join('xyz'[:width])}]"
+        raise RecordingError(f"must be {what}, got shape {a.shape}", field=name)
+    if len(a) > MAX_SAMPLES:
+        raise RecordingError(f"{len(a)} samples, more than the {MAX_SAMPLES} allowed", field=name)
+    if n is not None and len(a) != n:
+        raise RecordingError(
+            f"{len(a)} samples where t has {n}", row=min(len(a), n) + 1, field=name
+        )
+    a = a.astype(np.float64)
+    _check_finite(a if width else a[:, None], columns or name)
+    return a
+
+
+def _angles(v: np.ndarray) -> np.ndarray:
+    """Angle θ of each (y, z) row in the convention direction = (sin θ, -cos θ)."""
+    return np.arctan2(v[:, 0], -v[:, 1])
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """A swing recorded in the swing plane (SI units).
+
+    ``t`` (n,) s from the start of the downswing; ``wrist``, ``club`` (n, 2) positions (y, z)
+    in m of the wrist joint and the club-face centre relative to n0; ``shoulder`` (n, 2) the
+    lead shoulder joint or None; ``phi`` the plane's inclination to the vertical (rad) and
+    ``plane_residual_mm`` the RMS out-of-plane residual (mm), both set only by a 3-D fit.
+    Arrays are read-only float64.  Construction validates; errors are :class:`RecordingError`.
+    """
+
+    t: np.ndarray
+    wrist: np.ndarray
+    club: np.ndarray
+    shoulder: np.ndarray | None = None
+    phi: float | None = None
+    plane_residual_mm: float | None = None
+
+    def __post_init__(self) -> None:
+        t = _as_points(self.t, "t", 0)
+        n = len(t)
+        arrays = {"wrist": self.wrist, "club": self.club}
+        if self.shoulder is not None:
+            arrays["shoulder"] = self.shoulder
+        pts = {}
+        for name, values in arrays.items():
+            pts[name] = _as_points(values, name, 2, n, (f"{name}_y", f"{name}_z"))
+        if n < MIN_SAMPLES:
+            raise RecordingError(f"{n} samples, fewer than the {MIN_SAMPLES} needed", field="t")
+        _check_time(t)
+        _check_segments(pts)
+        for name, hi in (("phi", math.pi / 2), ("plane_residual_mm", math.inf)):
+            value = getattr(self, name)
+            if value is not None and not (0.0 <= value <= hi and math.isfinite(value)):
+                raise RecordingError(f"{value!r} is outside [0, {hi:.6g}]", field=name)
+            if value is not None:
+                object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "t", _read_only(t))
+        for name, a in pts.items():
+            object.__setattr__(self, name, _read_only(a))
+
+    # -- properties -----------------------------------------------------------------------
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return len(self.t)
+
+    @property
+    def dt(self) -> float:
+        """Median sample spacing (s)."""
+        return float(np.median(np.diff(self.t)))
+
+    def with_noise(self, sigma_m: float, seed: int = 0) -> Recording:
+        """A copy with independent Gaussian noise of ``sigma_m`` (m) on every coordinate."""
+        rng = np.random.default_rng(seed)
+
+        def noisy(a: np.ndarray | None) -> np.ndarray | None:
+            return None if a is None else a + rng.normal(0.0, sigma_m, a.shape)
+
+        return replace(
+            self, wrist=noisy(self.wrist), club=noisy(self.club), shoulder=noisy(self.shoulder)
+        )
+
+    def arm_club_angles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Absolute arm and club angles (rad), unwrapped, for the arm-club models.
+
+        Arm angle: direction n0 -> wrist; club angle: direction wrist -> club-face centre; both
+        in the convention direction = (sin θ, -cos θ), θ = 0 hanging down, positive in the
+        downswing sense.  Branches: the first arm angle lies in (-3π/2, π/2], which keeps a
+        top-of-backswing arm (-2.79 rad in Table 1, or past vertical as far as pointing
+        horizontally at the target) negative and a recording starting past the bottom
+        positive; the first wrist cock (club - arm) lies in (-π, π], so Table 1's cocked club
+        comes back as -2.792 - 2.242 = -5.034 rad.  Both are then unwrapped in time.
+        """
+        arm = np.unwrap(_angles(self.wrist))
+        club = np.unwrap(_angles(self.club - self.wrist))
+        arm -= 2.0 * np.pi * np.ceil((arm[0] - np.pi / 2) / (2.0 * np.pi))
+        club -= 2.0 * np.pi * np.ceil((club[0] - arm[0] - np.pi) / (2.0 * np.pi))
+        return arm, club
+
+    # -- CSV ------------------------------------------------------------------------------
+
+    @classmethod
+    def from_csv(cls, text: str) -> Recording:
+        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order)."""
+        lines = text.lstrip("\ufeff").splitlines()
+        while lines and not lines[-1].strip():
+            lines.pop()
+        if not lines:
+            raise RecordingError("empty CSV: no header")
+        if len(lines) - 1 > MAX_SAMPLES:
+            raise RecordingError(f"{len(lines) - 1} rows, more than the {MAX_SAMPLES} allowed")
+        header = [h.strip() for h in lines[0].split(",")]
+        columns = _check_header(header)
+        values = np.empty((len(lines) - 1, len(header)))
+        for r, line in enumerate(lines[1:], start=1):
+            cells = line.split(",")
+            if len(cells) != len(header):
+                missing = header[len(cells)] if len(cells) < len(header) else None
+                raise RecordingError(
+                    f"{len(cells)} fields where the header has {len(header)}", row=r, field=missing
+                )
+            for c, cell in enumerate(cells):
+                try:
+                    values[r - 1, c] = float(cell)
+                except ValueError:
+                    raise RecordingError(
+                        f"{cell.strip()!r} is not a number", row=r, field=header[c]
+                    ) from None
+        col = {name: values[:, header.index(name)] for name in columns}
+        _check_finite(values, tuple(header))
+        return cls(t=col["t"], **_pairs(col))
+
+    def to_csv(self) -> str:
+        """CSV with shortest round-trip (repr) floats: reading it back is exact."""
+        columns = self._columns()
+        rows = zip(*columns.values())
+        body = "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows)
+        return ",".join(columns) + "\n" + body
+
+    # -- JSON -----------------------------------------------------------------------------
+
+    @classmethod
+    def from_json(cls, obj: dict | str) -> Recording:
+        """Read the 2-D form (CSV column names as keys, ``phi``/``plane_residual_mm``
+        optional) or the 3-D form ``{"t", "markers": {"wrist", "club", "shoulder"?},
+        "hub"?}`` in lab metres (x toward the target, z up), whose plane is fitted."""
+        if isinstance(obj, str):
+            try:
+                obj = json.loads(obj)
+            except json.JSONDecodeError as exc:
+                raise RecordingError(f"invalid JSON: {exc}") from None
+        if not isinstance(obj, dict):
+            raise RecordingError(f"expected a JSON object, got {type(obj).__name__}")
+        if "markers" in obj:
+            return cls._from_json_3d(obj)
+        scalars = ("phi", "plane_residual_mm")
+        columns = _check_header([k for k in obj if k not in scalars])
+        t = _as_points(obj["t"], "t", 0)
+        col = {name: _as_points(obj[name], name, 0, len(t)) for name in columns[1:]}
+        for name in scalars:
+            value = obj.get(name)
+            if value is not None and not _is_number(value):
+                raise RecordingError(f"{value!r} is not a number", field=name)
+        return cls(
+            t=t,
+            **_pairs(col),
+            phi=obj.get("phi"),
+            plane_residual_mm=obj.get("plane_residual_mm"),
+        )
+
+    @classmethod
+    def _from_json_3d(cls, obj: dict) -> Recording:
+        unknown = sorted(set(obj) - {"t", "markers", "hub"})
+        if unknown:
+            raise RecordingError(f"unknown keys {unknown}", field=", ".join(unknown))
+        if "t" not in obj:
+            raise RecordingError("missing key", field="t")
+        markers = obj["markers"]
+        if not isinstance(markers, dict):
+            raise RecordingError("must be an object of marker lists", field="markers")
+        unknown = sorted(set(markers) - {"wrist", "club", "shoulder"})
+        if unknown:
+            raise RecordingError(f"unknown markers {unknown}", field=", ".join(unknown))
+        for name in ("wrist", "club"):
+            if name not in markers:
+                raise RecordingError("missing marker", field=name)
+        return cls.from_markers_3d(
+            obj["t"], markers["wrist"], markers["club"], markers.get("shoulder"), obj.get("hub")
+        )
+
+    def to_json(self) -> dict:
+        """The 2-D form: column names -> lists of floats, plus ``phi`` and
+        ``plane_residual_mm`` when a 3-D fit set them."""
+        out: dict[str, Any] = {name: v.tolist() for name, v in self._columns().items()}
+        for name in ("phi", "plane_residual_mm"):
+            if getattr(self, name) is not None:
+                out[name] = getattr(self, name)
+        return out
+
+    def _columns(self) -> dict[str, np.ndarray]:
+        columns = {"t": self.t, "wrist_y": self.wrist[:, 0], "wrist_z": self.wrist[:, 1],
+                   "club_y": self.club[:, 0], "club_z": self.club[:, 1]}
+        if self.shoulder is not None:
+            columns |= {"shoulder_y": self.shoulder[:, 0], "shoulder_z": self.shoulder[:, 1]}
+        return columns
+
+    # -- 3-D markers ----------------------------------------------------------------------
+
+    @classmethod
+    def from_markers_3d(
+        cls,
+        t: Any,
+        wrist: Any,
+        club: Any,
+        shoulder: Any = None,
+        hub: Any = None,
+    ) -> Recording:
+        """Fit the swing plane to 3-D lab markers (m; x toward the target, z up) and project.
+
+        The plane is the least-squares (SVD) plane through all wrist, club (and shoulder)
+        markers; ``phi`` is its inclination to the vertical (0 vertical, π/2 horizontal) and
+        ``plane_residual_mm`` the RMS distance of the markers from it.  In-plane axes: ``y``
+        horizontal, signed toward lab +x; ``z`` perpendicular to it, pointing up.  Origin n0:
+        ``hub`` projected onto the plane or, without a hub, the centre of the circle the
+        shoulder markers trace (the shoulder joint turns about n0), by the algebraic (Kåsa)
+        least-squares circle fit, which is accurate for the ~90 deg arc of a downswing.
+        """
+        t = _as_points(t, "t", 0)
+        pts = {"wrist": _as_points(wrist, "wrist", 3, len(t)),
+               "club": _as_points(club, "club", 3, len(t))}
+        if shoulder is not None:
+            pts["shoulder"] = _as_points(shoulder, "shoulder", 3, len(t))
+        if len(t) < MIN_SAMPLES:
+            raise RecordingError(
+                f"{len(t)} samples, fewer than the {MIN_SAMPLES} needed", field="t"
+            )
+        every = np.concatenate(list(pts.values()))
+        centre = every.mean(axis=0)
+        normal = np.linalg.svd(every - centre, full_matrices=False)[2][2]
+        residual_mm = 1000.0 * float(np.sqrt(np.mean(((every - centre) @ normal) ** 2)))
+        phi = float(np.arctan2(abs(normal[2]), np.hypot(normal[0], normal[1])))
+
+        y_axis = np.array([-normal[1], normal[0], 0.0])  # vertical x normal: horizontal, in plane
+        if np.linalg.norm(y_axis) < 1e-9:
+            raise RecordingError("the markers lie in a horizontal plane", field="markers")
+        y_axis /= np.linalg.norm(y_axis)
+        if abs(y_axis[0]) < MAX_PLANE_YAW_COS:
+            raise RecordingError(
+                "the plane's horizontal is more than 45 deg from lab x (toward the target)",
+                field="markers",
+            )
+        y_axis *= np.sign(y_axis[0])
+        z_axis = np.cross(normal, y_axis)
+        z_axis *= 1.0 if z_axis[2] >= 0.0 else -1.0
+        basis = np.column_stack([y_axis, z_axis])
+        plane = {name: (p - centre) @ basis for name, p in pts.items()}
+
+        if hub is not None:
+            origin = (_as_points([hub], "hub", 3)[0] - centre) @ basis
+        elif "shoulder" in plane:
+            origin = _circle_centre(plane["shoulder"])
+        else:
+            raise RecordingError("needed to place n0 when there is no shoulder marker", field="hub")
+        return cls(
+            t=t,
+            wrist=plane["wrist"] - origin,
+            club=plane["club"] - origin,
+            shoulder=plane["shoulder"] - origin if "shoulder" in plane else None,
+            phi=phi,
+            plane_residual_mm=residual_mm,
+        )
+
+
+def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
+    """(n, 2) wrist, club and shoulder arrays from their _y and _z columns."""
+    pair = {name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
+            for name in ("wrist", "club", "shoulder") if f"{name}_y" in col}
+    return {"shoulder": None} | pair
+
+
+def _circle_centre(p: np.ndarray) -> np.ndarray:
+    """Kåsa fit: |p|^2 = 2 c.p + k is linear in the centre c and k."""
+    a = np.column_stack([2.0 * p, np.ones(len(p))])
+    b = (p**2).sum(axis=1)
+    (cy, cz, _), *_, sv = np.linalg.lstsq(a, b, rcond=None)
+    # Collinear or stationary shoulder markers leave the centre undetermined.
+    if sv[-1] < 1e-6 * sv[0]:
+        raise RecordingError("shoulder markers do not trace an arc; give the hub", field="hub")
+    return np.array([cy, cz])
+
+
+def _check_header(names: list[str]) -> tuple[str, ...]:
+    """The recognised columns present; raise on missing, unknown, duplicate or half pairs."""
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise RecordingError(f"duplicate columns {duplicates}", field=", ".join(duplicates))
+    unknown = [n for n in names if n not in COLUMNS + SHOULDER_COLUMNS]
+    if unknown:
+        raise RecordingError(f"unknown columns {unknown}", field=", ".join(unknown))
+    for name in COLUMNS:
+        if name not in names:
+            raise RecordingError("missing column", field=name)
+    half = [n for n in SHOULDER_COLUMNS if n not in names]
+    if len(half) == 1:
+        raise RecordingError("shoulder columns come as a pair", field=half[0])
+    return COLUMNS + (SHOULDER_COLUMNS if not half else ())
+
+
+def _check_time(t: np.ndarray) -> None:
+    step = np.diff(t)
+    bad = np.flatnonzero(step <= 0.0)
+    if bad.size:
+        i = bad[0] + 1
+        raise RecordingError(
+            f"time {float(t[i])!r} s does not increase on {float(t[i - 1])!r} s",
+            row=i + 1,
+            field="t",
+        )
+    median = np.median(step)
+    bad = np.flatnonzero(np.abs(step - median) > SPACING_TOLERANCE * median)
+    if bad.size:
+        i = bad[0] + 1
+        raise RecordingError(
+            f"spacing {step[i - 1]:.6g} s differs from the median {median:.6g} s by more than "
+            f"{SPACING_TOLERANCE:.0%}",
+            row=i + 1,
+            field="t",
+        )
+
+
+def _check_segments(pts: dict[str, np.ndarray]) -> None:
+    """Every segment length within human bounds at every sample, and rigid segments rigid."""
+    wrist = pts["wrist"]
+    segments = [("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True),
+                ("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False)]
+    if "shoulder" in pts:
+        shoulder = pts["shoulder"]
+        segments += [
+            ("wrist", "shoulder-to-wrist distance", wrist - shoulder, ARM_LENGTH, True),
+            ("shoulder", "n0-to-shoulder distance", shoulder, (0.0, HUB_SHOULDER_MAX), False),
+        ]
+    for name, what, v, (lo, hi), rigid in segments:
+        length = np.hypot(v[:, 0], v[:, 1])
+        bad = np.flatnonzero((length < lo) | (length > hi))
+        if bad.size:
+            raise RecordingError(
+                f"{what} {length[bad[0]]:.4g} m is outside {lo:g}-{hi:g} m",
+                row=int(bad[0]) + 1,
+                field=name,
+            )
+        median = np.median(length)
+        if rigid and length.max() - length.min() > RIGIDITY_TOLERANCE * median:
+            i = int(np.argmax(np.abs(length - median)))
+            raise RecordingError(
+                f"{what} {length[i]:.4g} m against a median {median:.4g} m: the segment "
+                f"varies by more than {RIGIDITY_TOLERANCE:.0%}, not a rigid body",
+                row=i + 1,
+                field=name,
+            )
