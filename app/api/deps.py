@@ -1,0 +1,66 @@
+"""Request dependencies: settings, a database session, the authenticated coach."""
+
+from __future__ import annotations
+
+import hmac
+from collections.abc import Iterator
+from typing import Annotated
+
+from celery import Celery
+from fastapi import Depends, HTTPException, Request, status
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from sqlmodel import Session, select
+
+from app.core.config import Settings
+from app.db import get_engine
+from app.models import Coach
+from app.security import hash_token
+
+# auto_error=False: a missing header is our 401 with a clear message, not FastAPI's 403.
+bearer = HTTPBearer(auto_error=False, description="a coach's API token (or the admin token)")
+
+
+def get_settings_dep(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def get_celery(request: Request) -> Celery:
+    return request.app.state.celery
+
+
+def get_session(settings: Annotated[Settings, Depends(get_settings_dep)]) -> Iterator[Session]:
+    with Session(get_engine(settings), expire_on_commit=False) as session:
+        yield session
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings_dep)]
+SessionDep = Annotated[Session, Depends(get_session)]
+CeleryDep = Annotated[Celery, Depends(get_celery)]
+Credentials = Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
+
+
+def _unauthorized(detail: str) -> HTTPException:
+    return HTTPException(status.HTTP_401_UNAUTHORIZED, detail, headers={"WWW-Authenticate": "Bearer"})
+
+
+def current_coach(session: SessionDep, credentials: Credentials) -> Coach:
+    if credentials is None:
+        raise _unauthorized("missing Authorization: Bearer <token> header")
+    coach = session.exec(select(Coach).where(Coach.token_hash == hash_token(credentials.credentials))).first()
+    if coach is None:
+        raise _unauthorized("unknown token")
+    return coach
+
+
+def require_admin(settings: SettingsDep, credentials: Credentials) -> None:
+    if settings.admin_token is None:
+        raise HTTPException(status.HTTP_403_FORBIDDEN,
+                            "creating coaches over HTTP is disabled: DOWNSWING_ADMIN_TOKEN is not set "
+                            "(use `downswing coach create NAME`)")
+    if credentials is None:
+        raise _unauthorized("missing Authorization: Bearer <admin token> header")
+    if not hmac.compare_digest(credentials.credentials.encode(), settings.admin_token.encode()):
+        raise HTTPException(status.HTTP_403_FORBIDDEN, "not the admin token")
+
+
+CoachDep = Annotated[Coach, Depends(current_coach)]

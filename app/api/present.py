@@ -1,0 +1,24 @@
+"""Turning stored rows back into API bodies."""
+
+from __future__ import annotations
+
+from app import arrays
+from app.models import Result, Swing
+from app.schemas import ResultPublic, SwingDetail, SwingPublic
+
+
+def result_public(result: Result, include_arrays: bool) -> ResultPublic:
+    data = arrays.unpack(result.summary, result.arrays) if include_arrays else result.summary
+    return ResultPublic(id=result.id, job_id=result.job_id, swing_id=result.swing_id,
+                        golfer_id=result.golfer_id, kind=result.kind, impact_speed=result.impact_speed,
+                        created_at=result.created_at, data=data)
+
+
+def swing_detail(swing: Swing) -> SwingDetail:
+    data = arrays.load_arrays(swing.samples)
+    recording = {"t": data["t"].tolist()}
+    for body in ("wrist", "club", "shoulder"):
+        if body in data:
+            recording[f"{body}_y"] = data[body][:, 0].tolist()
+            recording[f"{body}_z"] = data[body][:, 1].tolist()
+    return SwingDetail(**SwingPublic.model_validate(swing).model_dump(), recording=recording)

@@ -1,0 +1,119 @@
+"""Golfers of the current coach: CRUD, his results, and his history across sessions."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Query, Response, status
+from sqlmodel import col, select
+
+from app.api.deps import CoachDep, SessionDep
+from app.api.errors import owned
+from app.api.present import result_public
+from app.models import Golfer, JobStatus, Job, Result, Swing, utcnow
+from app.schemas import (GolferCreate, GolferHistory, GolferPublic, GolferUpdate, ResultPublic,
+                         SessionPoint)
+
+router = APIRouter(prefix="/golfers", tags=["golfers"])
+
+STRENGTHS = ("tau_smx", "tau_amx", "tau_wmx")
+
+
+def body_parameters(height_m: float, mass_kg: float) -> dict[str, float]:
+    """The paper's standard man (90 kg, 1.83 m) scaled to the golfer, as it scaled Bernard Hunt."""
+    from sim.presets import standard_man
+
+    return {k: float(v) for k, v in standard_man(height_m, mass_kg).items()}
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, response_model=GolferPublic)
+def create(body: GolferCreate, coach: CoachDep, session: SessionDep) -> Golfer:
+    golfer = Golfer(coach_id=coach.id, parameters=body_parameters(body.height_m, body.mass_kg),
+                    **body.model_dump())
+    session.add(golfer)
+    session.commit()
+    session.refresh(golfer)
+    return golfer
+
+
+@router.get("", response_model=list[GolferPublic])
+def list_(coach: CoachDep, session: SessionDep,
+          offset: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=1000)) -> list[Golfer]:
+    q = select(Golfer).where(Golfer.coach_id == coach.id).order_by(Golfer.id).offset(offset).limit(limit)
+    return list(session.exec(q).all())
+
+
+@router.get("/{golfer_id}", response_model=GolferPublic)
+def read(golfer_id: int, coach: CoachDep, session: SessionDep) -> Golfer:
+    return owned(session, Golfer, golfer_id, coach)
+
+
+@router.patch("/{golfer_id}", response_model=GolferPublic,
+              summary="Update; a new height or mass rescales his body parameters")
+def update(golfer_id: int, body: GolferUpdate, coach: CoachDep, session: SessionDep) -> Golfer:
+    golfer = owned(session, Golfer, golfer_id, coach)
+    changes = body.model_dump(exclude_unset=True, exclude_none=True)
+    for key, value in changes.items():
+        setattr(golfer, key, value)
+    if "height_m" in changes or "mass_kg" in changes:
+        golfer.parameters = body_parameters(golfer.height_m, golfer.mass_kg)
+    golfer.updated_at = utcnow()
+    session.add(golfer)
+    session.commit()
+    session.refresh(golfer)
+    return golfer
+
+
+@router.delete("/{golfer_id}", status_code=status.HTTP_204_NO_CONTENT,
+               summary="Delete him with his swings, jobs and results")
+def delete(golfer_id: int, coach: CoachDep, session: SessionDep) -> Response:
+    golfer = owned(session, Golfer, golfer_id, coach)
+    session.delete(golfer)  # the foreign keys cascade to swings, jobs and results
+    session.commit()
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.get("/{golfer_id}/results", response_model=list[ResultPublic],
+            summary="All results of his swings, newest first")
+def results(golfer_id: int, coach: CoachDep, session: SessionDep,
+            kind: str | None = Query(None, pattern="^(fit|optimize|study)$"),
+            include_arrays: bool = Query(False, description="include histories and residuals")
+            ) -> list[ResultPublic]:
+    owned(session, Golfer, golfer_id, coach)
+    q = select(Result).where(Result.golfer_id == golfer_id).order_by(col(Result.id).desc())
+    if kind:
+        q = q.where(Result.kind == kind)
+    return [result_public(r, include_arrays) for r in session.exec(q).all()]
+
+
+@router.get("/{golfer_id}/history", response_model=GolferHistory,
+            summary="How his fitted strengths and speed change across sessions")
+def history(golfer_id: int, coach: CoachDep, session: SessionDep) -> GolferHistory:
+    owned(session, Golfer, golfer_id, coach)
+    rows = session.exec(
+        select(Result, Swing).join(Swing, Swing.id == Result.swing_id)
+        .join(Job, Job.id == Result.job_id)
+        .where(Result.golfer_id == golfer_id, Job.status == JobStatus.succeeded)
+        .order_by(Swing.recorded_on, Swing.id, Result.id)
+    ).all()
+    latest_fit: dict[int, tuple[Result, Swing]] = {}
+    latest_opt: dict[int, Result] = {}
+    for result, swing in rows:  # ascending ids: the last one seen per swing is the latest
+        if result.kind == "fit":
+            latest_fit[swing.id] = (result, swing)
+        elif result.kind == "optimize":
+            latest_opt[swing.id] = result
+    sessions = []
+    for result, swing in latest_fit.values():
+        s = result.summary
+        params = s.get("parameters", {})
+        opt = latest_opt.get(swing.id)
+        sessions.append(SessionPoint(
+            swing_id=swing.id, date=swing.recorded_on, club=swing.club, label=swing.label,
+            fit_job_id=result.job_id, model=s.get("model", ""), impact_speed=result.impact_speed,
+            rms_residual_mm=s.get("rms_residual_mm"),
+            strengths={k: params.get(k) for k in STRENGTHS if k in params},
+            parameters=params, uncertainties=s.get("uncertainties", {}),
+            optimized_speed=opt.impact_speed if opt else None,
+            gain_percent=opt.summary.get("gain_percent") if opt else None,
+        ))
+    return GolferHistory(golfer_id=golfer_id, sessions=sessions)
+

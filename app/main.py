@@ -1,0 +1,59 @@
+"""The FastAPI application factory: ``uvicorn --factory app.main:create_app``."""
+
+from __future__ import annotations
+
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request, status
+from fastapi.responses import JSONResponse
+from sqlalchemy.exc import OperationalError
+
+from app.api.routes import coaches, golfers, health, jobs, swings
+from app.core.config import Settings, get_settings
+from app.middleware import BodySizeLimit
+
+API_PREFIX = "/api/v1"
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI):
+        if settings.auto_migrate:
+            from app.migrate import upgrade
+
+            upgrade(settings)
+        yield
+
+    app = FastAPI(
+        title="downswing",
+        version="0.1.0",
+        description="Golf-swing coaching on R. S. Sharp's *On the mechanics of the golf swing*: "
+                    "upload swings, fit the golfer's torques, find his near-optimal swing.",
+        lifespan=lifespan,
+        openapi_url=f"{API_PREFIX}/openapi.json",
+        docs_url=f"{API_PREFIX}/docs",
+        redoc_url=None,
+    )
+    from worker.celery_app import make_celery
+
+    app.state.settings = settings
+    app.state.celery = make_celery(settings)
+    app.add_middleware(BodySizeLimit, limit=settings.max_body_bytes)
+
+    @app.exception_handler(OperationalError)
+    async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:
+        # The database is away or locked for longer than the busy timeout: transient, retry.
+        return JSONResponse({"detail": "database unavailable, retry shortly"},
+                            status_code=status.HTTP_503_SERVICE_UNAVAILABLE, headers={"Retry-After": "2"})
+
+    for module in (health, coaches, golfers, swings, jobs):
+        app.include_router(module.router, prefix=API_PREFIX)
+
+    # ---- Dashboard (issue 5) ---------------------------------------------------------------
+    # The dashboard's router is mounted here, outside /api/v1:
+    #     from app.dashboard import router as dashboard_router
+    #     app.include_router(dashboard_router)
+    # -----------------------------------------------------------------------------------------
+    return app

@@ -1,0 +1,196 @@
+"""Request and response bodies of the REST API (the tables are in app.models)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, AliasChoices, BaseModel, ConfigDict, Field
+
+
+def _as_utc(value: dt.datetime) -> dt.datetime:
+    # SQLite hands timestamps back without their zone; they were written in UTC.
+    return value.replace(tzinfo=dt.UTC) if value.tzinfo is None else value.astimezone(dt.UTC)
+
+
+UTCDateTime = Annotated[dt.datetime, AfterValidator(_as_utc)]
+Model = Literal["arm-club", "arm-club-flex", "shoulder-arm-club"]
+Name = Annotated[str, Field(min_length=1, max_length=200)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Out(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+
+# -- coaches ---------------------------------------------------------------------------------
+class CoachCreate(Strict):
+    name: Name
+
+
+class CoachPublic(Out):
+    id: int
+    name: str
+    created_at: UTCDateTime
+
+
+class CoachCreated(CoachPublic):
+    token: str = Field(description="the coach's bearer token; shown only this once")
+
+
+# -- golfers ---------------------------------------------------------------------------------
+Height = Annotated[float, Field(ge=1.0, le=2.5, description="standing height, m")]
+Mass = Annotated[float, Field(ge=30.0, le=250.0, description="body mass, kg")]
+Handedness = Literal["right", "left"]
+Notes = Annotated[str, Field(max_length=10_000)]
+
+
+class GolferCreate(Strict):
+    name: Name
+    handedness: Handedness = "right"
+    height_m: Height
+    mass_kg: Mass
+    notes: Notes = ""
+
+
+class GolferUpdate(Strict):
+    name: Name | None = None
+    handedness: Handedness | None = None
+    height_m: Height | None = None
+    mass_kg: Mass | None = None
+    notes: Notes | None = None
+
+
+class GolferPublic(Out):
+    id: int
+    name: str
+    handedness: str
+    height_m: float
+    mass_kg: float
+    notes: str
+    parameters: dict[str, float] = Field(
+        description="shoulder-arm-club body parameters: the paper's standard man scaled to him")
+    created_at: UTCDateTime
+    updated_at: UTCDateTime
+
+
+# -- swings ----------------------------------------------------------------------------------
+class SwingMeta(Strict):
+    date: dt.date | None = Field(None, description="day of the session; default today")
+    club: Annotated[str, Field(max_length=40)] = ""
+    label: Annotated[str, Field(max_length=200)] = ""
+
+
+class SwingJSON(SwingMeta):
+    recording: dict[str, Any] = Field(
+        description="a sim recording: 2-D columns {t, wrist_y, wrist_z, club_y, club_z[, shoulder_y, "
+                    "shoulder_z]} or 3-D {t, markers: {wrist, club[, shoulder]}, hub?}")
+
+
+class SwingPublic(Out):
+    id: int
+    golfer_id: int
+    date: dt.date = Field(validation_alias=AliasChoices("recorded_on", "date"))
+    club: str
+    label: str
+    source: str
+    n_samples: int
+    duration_s: float
+    has_shoulder: bool
+    phi: float | None
+    plane_residual_mm: float | None
+    created_at: UTCDateTime
+
+
+class SwingDetail(SwingPublic):
+    recording: dict[str, list[float]] = Field(description="swing-plane samples in the 2-D column form")
+
+
+# -- jobs ------------------------------------------------------------------------------------
+Budget = Annotated[float, Field(gt=0, le=86_400, description="seconds; the work returns its best so far")]
+
+
+class FitJob(Strict):
+    kind: Literal["fit"]
+    model: Model = "shoulder-arm-club"
+    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
+    time_budget: Budget | None = None
+
+
+class OptimizeJob(Strict):
+    kind: Literal["optimize"]
+    free: Literal["paper", "timing"] = "paper"
+    fit_job_id: int | None = Field(None, description="fit to start from; default the swing's latest")
+    time_budget: Budget | None = None
+
+
+class StudyJob(Strict):
+    kind: Literal["study"]
+    study: Literal["factoring", "scaling", "sensitivity"]
+    fit_job_id: int | None = Field(None, description="fit to study; default the swing's latest")
+    time_budget: Budget | None = None
+
+
+JobCreate = Annotated[FitJob | OptimizeJob | StudyJob, Field(discriminator="kind")]
+Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+
+
+class JobPublic(Out):
+    id: int
+    swing_id: int
+    golfer_id: int
+    kind: str
+    options: dict[str, Any]
+    status: Status
+    progress: float = Field(description="fraction done, 0-1")
+    message: str
+    error: str | None
+    attempts: int
+    created_at: UTCDateTime
+    started_at: UTCDateTime | None
+    finished_at: UTCDateTime | None
+
+
+# -- results ---------------------------------------------------------------------------------
+class ResultSummary(Out):
+    id: int
+    job_id: int
+    swing_id: int
+    golfer_id: int
+    kind: str
+    impact_speed: float | None
+    created_at: UTCDateTime
+
+
+class ResultPublic(ResultSummary):
+    data: dict[str, Any] = Field(description="the sim result: FitResult, OptimizeResult or study dict")
+
+
+class SessionPoint(BaseModel):
+    swing_id: int
+    date: dt.date
+    club: str
+    label: str
+    fit_job_id: int
+    model: str
+    impact_speed: float | None
+    rms_residual_mm: float | None
+    strengths: dict[str, float | None] = Field(description="fitted tau_smx, tau_amx, tau_wmx, N m")
+    parameters: dict[str, float | None]
+    uncertainties: dict[str, float | None]
+    optimized_speed: float | None = Field(None, description="near-optimal impact speed, m/s")
+    gain_percent: float | None = None
+
+
+class GolferHistory(BaseModel):
+    golfer_id: int
+    sessions: list[SessionPoint]
+
+
+class Health(BaseModel):
+    status: Literal["ok", "unavailable"]
+    database: str
+    broker: str
