@@ -1,0 +1,354 @@
+"""The paper's three swing models, built on :mod:`sim.chain`.
+
+Each model names its parameters with the paper's symbols (SI units) and turns a table of
+them — one value or one array per name, for a batch — into chain rows.  Choices the paper
+leaves open are made here, each where it is made, with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.chain import (
+    B_CY, B_CZ, B_I, B_LY, B_LZ, B_M, BODY, G_FY, G_FZ, G_GE, G_JREL, G_KD, G_NB, G_Q0, G_TMAX,
+    G_YBALL, J_A, J_BASE, J_C0, J_C1, J_C2, J_CAP, J_CSPR, J_CSTOP, J_DSPR, J_DSTOP, J_LAM, J_QLIM,
+    J_S, J_T2, J_TSW, JOINT, empty_rows,
+)
+
+ArrayLike = float | np.ndarray
+
+
+class ParameterError(ValueError):
+    """A parameter is unknown, missing or physically impossible; the message names it."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One model parameter: its unit, meaning, default and physically allowed range."""
+
+    unit: str
+    doc: str
+    default: float | None = None
+    lower: float = -math.inf
+    upper: float = math.inf
+    lower_open: bool = False
+
+
+def _positive(unit: str, doc: str, default: float | None = None) -> Param:
+    return Param(unit, doc, default, 0.0, math.inf, True)
+
+
+def _nonneg(unit: str, doc: str, default: float | None = None) -> Param:
+    return Param(unit, doc, default, 0.0)
+
+
+COMMON: dict[str, Param] = {
+    "phi": Param("rad", "inclination of the swing plane to the vertical", None, 0.0, math.pi / 2),
+    "g": _nonneg("m/s^2", "gravitational acceleration (in-plane part is g cos φ)", 9.81),
+    "C_d": _nonneg("1", "club-head drag coefficient (0: no drag)", 0.0),
+    "A": _nonneg("m^2", "club-head cross-sectional area (Table 2)", 0.0036),
+    "rho": _nonneg("kg/m^3", "air density (Table 2)", 1.227),
+    "y_ball": Param("m", "ball line: y of the ball in front of n0", 0.15),
+    "lam": _positive("1/s", "tanh switch-rate parameter λ", 100.0),
+    "t_max": _positive("s", "longest downswing simulated before giving up on impact", 1.0),
+}
+
+
+@dataclass(frozen=True)
+class Model:
+    """A swing model: named parameters, bodies, joints and the row builder.
+
+    Joint j drives body j relative to body j−1 (joint 0 relative to the ground at n0) and sits
+    at the end of body j−1, so the 'arm' joint of the shoulder-arm-club chain is the left
+    shoulder and the arm-club chain's 'arm' joint is the hub itself.
+    """
+
+    name: str
+    doc: str
+    bodies: tuple[str, ...]
+    joints: tuple[str, ...]
+    parameters: dict[str, Param]
+    build: Callable[[dict[str, np.ndarray], np.ndarray], None]
+    limits: dict[str, str] = field(default_factory=dict)
+    release_joint: int = 1
+
+    def table(self, params: Mapping[str, ArrayLike], n: int | None = None) -> dict[str, np.ndarray]:
+        """Validated parameter table: every name as a float array of one common length."""
+        unknown = sorted(set(params) - set(self.parameters))
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter {unknown[0]!r} for model {self.name!r} "
+                f"(known: {', '.join(sorted(self.parameters))})")
+        arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in params.items()}
+        size = n if n is not None else max((a.size for a in arrays.values()), default=1)
+        table: dict[str, np.ndarray] = {}
+        for name, spec in self.parameters.items():
+            if name in arrays:
+                value = arrays[name]
+            elif name in self.limits:
+                continue
+            elif spec.default is not None:
+                value = np.array([spec.default])
+            else:
+                raise ParameterError(f"parameter {name!r} of model {self.name!r} is required")
+            if value.size not in (1, size):
+                raise ParameterError(f"parameter {name!r} has {value.size} values, expected {size}")
+            table[name] = np.broadcast_to(value, (size,)).astype(float)
+        for limit, start in self.limits.items():
+            table[limit] = np.broadcast_to(arrays.get(limit, table[start]), (size,)).astype(float)
+        self._check(table)
+        return table
+
+    def _check(self, table: dict[str, np.ndarray]) -> None:
+        for name, values in table.items():
+            spec = self.parameters[name]
+            bad = ~np.isfinite(values)
+            if spec.lower_open:
+                bad |= values <= spec.lower
+            else:
+                bad |= values < spec.lower
+            bad |= values > spec.upper
+            if bad.any():
+                i = int(np.argmax(bad))
+                where = f" (set {i})" if values.size > 1 else ""
+                bounds = f"{'(' if spec.lower_open else '['}{spec.lower:g}, {spec.upper:g}]"
+                raise ParameterError(
+                    f"parameter {name!r} = {values[i]!r}{where} is outside {bounds} {spec.unit}: "
+                    f"{spec.doc}")
+        for limit, start in self.limits.items():
+            bad = table[start] < table[limit]
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise ParameterError(
+                    f"start {start!r} = {table[start][i]:g} rad violates its stop "
+                    f"{limit!r} = {table[limit][i]:g} rad (the stop keeps the angle at or above it)")
+
+    def rows(self, params: Mapping[str, ArrayLike], n: int | None = None) -> np.ndarray:
+        """Chain rows (N, ROW) for a parameter table."""
+        table = self.table(params, n)
+        size = next(iter(table.values())).size
+        rows = empty_rows(size)
+        rows[:, G_NB] = len(self.bodies)
+        rows[:, G_JREL] = self.release_joint
+        rows[:, G_GE] = table["g"] * np.cos(table["phi"])
+        rows[:, G_KD] = 0.5 * table["C_d"] * table["rho"] * table["A"]
+        rows[:, G_YBALL] = table["y_ball"]
+        rows[:, G_TMAX] = table["t_max"]
+        self.build(table, rows)
+        return rows
+
+
+def _body(rows: np.ndarray, k: int, m: ArrayLike, inertia: ArrayLike, c: tuple, nxt: tuple) -> None:
+    o = BODY * k
+    rows[:, o + B_M] = m
+    rows[:, o + B_I] = inertia
+    rows[:, o + B_CY], rows[:, o + B_CZ] = c
+    rows[:, o + B_LY], rows[:, o + B_LZ] = nxt
+
+
+def _joint(rows: np.ndarray, j: int, **slots: ArrayLike) -> None:
+    names = {"q_lim": J_QLIM, "C_stop": J_CSTOP, "D_stop": J_DSTOP, "C_spring": J_CSPR,
+             "D_spring": J_DSPR, "c0": J_C0, "c1": J_C1, "c2": J_C2, "cap": J_CAP, "A": J_A,
+             "lam": J_LAM, "t_sw": J_TSW, "s": J_S, "t2": J_T2}
+    for key, value in slots.items():
+        rows[:, J_BASE + JOINT * j + names[key]] = value
+
+
+def _face(rows: np.ndarray, face: tuple) -> None:
+    rows[:, G_FY], rows[:, G_FZ] = face
+
+
+# --- arm-club (Table 1) ------------------------------------------------------------------------
+
+ARM_CLUB_PARAMS: dict[str, Param] = {
+    "M_a": _positive("kg", "arm mass"),
+    "I_a": _positive("kg m^2", "arm principal inertia (about its mass centre)"),
+    "z1": _nonneg("m", "n0 to arm mass centre"),
+    "z2": _positive("m", "n0 to wrist hinge"),
+    "M_c": _positive("kg", "club mass"),
+    "I_c": _positive("kg m^2", "club principal inertia (about its mass centre)"),
+    "z4": _positive("m", "n0 to driver mass centre (arm and club in line)"),
+    "z5": _positive("m", "n0 to driver face centre (arm and club in line)"),
+    "theta_a0": Param("rad", "starting arm angle (0 hanging down, + downswing)"),
+    "theta_w0": Param("rad", "starting wrist-cock angle, club relative to arm"),
+    "theta_wlim": Param("rad", "wrist-cock limit angle (default: the start, just touching)"),
+    "C_w": _nonneg("N m/rad", "wrist limit-stop stiffness", 1000.0),
+    "D_w": _nonneg("N m s/rad", "wrist limit-stop damping coefficient", 5.0),
+    "tau_a0": Param("N m", "arm torque: constant term", 0.0),
+    "tau_a1": Param("N m/s", "arm torque: rate", 0.0),
+    "tau_a2": Param("N m/s^2", "arm torque: quadratic coefficient", 0.0),
+    "tau_amx": _positive("N m", "maximum arm torque magnitude", 265.0),
+    "tau_w0": Param("N m", "wrist torque polynomial: constant term", 0.0),
+    "tau_w1": Param("N m/s", "wrist torque polynomial: rate", 0.0),
+    "tau_w2": Param("N m/s^2", "wrist torque polynomial: quadratic coefficient", 0.0),
+    "tau_wmx": _nonneg("N m", "wrist torque switch amplitude: τ_wmx tanh(λ(t − t_w))", 0.0),
+    "t_w": Param("s", "wrist-torque switch time", 0.0),
+    **COMMON,
+}
+
+
+def _build_arm_club(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    # Table 1's distances run from n0 with arm and club in line; the club's own offsets are
+    # measured from the wrist.  Club-head speed and drag are at the face centre (NOTES.md).
+    _body(rows, 0, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, -p["z2"]))
+    _body(rows, 1, p["M_c"], p["I_c"], (0.0, -(p["z4"] - p["z2"])), (0.0, 0.0))
+    _face(rows, (0.0, -(p["z5"] - p["z2"])))
+    _joint(rows, 0, c0=p["tau_a0"], c1=p["tau_a1"], c2=p["tau_a2"], cap=p["tau_amx"])
+    # Lampsas's wrist polynomial and the 2(b) tanh switch share one law; tanh bounds itself,
+    # so the wrist law has no cap.
+    _joint(rows, 1, q_lim=p["theta_wlim"], C_stop=p["C_w"], D_stop=p["D_w"], c0=p["tau_w0"],
+           c1=p["tau_w1"], c2=p["tau_w2"], A=p["tau_wmx"], lam=p["lam"], t_sw=p["t_w"])
+    rows[:, G_Q0] = p["theta_a0"]
+    rows[:, G_Q0 + 1] = p["theta_w0"]
+
+
+ARM_CLUB = Model(
+    "arm-club", "two-link arm and rigid club about the hub n0 (section 2, Table 1)",
+    ("arm", "club"), ("arm", "wrist"), ARM_CLUB_PARAMS, _build_arm_club, {"theta_wlim": "theta_w0"}, 1)
+
+
+# --- arm-club with compliant shaft (Table 3) ---------------------------------------------------
+
+GRIP_PARAMS: dict[str, Param] = {
+    "M_g": _positive("kg", "mass of grip (the hands are part of it)"),
+    "I_g": _positive("kg m^2", "grip principal inertia"),
+    # The paper gives no position for the grip-plus-hands mass centre.  The hands, which carry
+    # most of that mass, close round the club just below the wrist hinge: we put the mass centre
+    # at the hinge (z_g = 0) and report the sensitivity to it (NOTES.md).
+    "z_g": _nonneg("m", "wrist hinge to grip-plus-hands mass centre", 0.0),
+    "M_s": _positive("kg", "mass of shaft and head"),
+    "I_c": _positive("kg m^2", "club (shaft and head) principal inertia"),
+    "C_s": _positive("N m/rad", "shaft-joint stiffness", 109.2),
+    "D_s": _nonneg("N m s/rad", "shaft-joint damping coefficient", 1.0),
+    "C_w": _nonneg("N m/rad", "wrist limit-stop stiffness", 1000.0),
+    "D_w": _nonneg("N m s/rad", "wrist limit-stop damping coefficient", 5.0),
+    "t_w": Param("s", "wrist-torque switch time", 0.0),
+    "tau_wmx": _nonneg("N m", "maximum wrist torque: τ_wmx tanh(λ(t − t_w))"),
+}
+
+ARM_CLUB_FLEX_PARAMS: dict[str, Param] = {
+    "M_a": _positive("kg", "mass of arms"),
+    "I_a": _positive("kg m^2", "arm principal inertia"),
+    "z1": _nonneg("m", "n0 to arm mass centre"),
+    "z2": _positive("m", "n0 to wrist joint"),
+    "z3": _positive("m", "n0 to shaft joint (all in line)"),
+    "z4": _positive("m", "n0 to head mass centre (all in line)"),
+    "z5": _positive("m", "n0 to club-face centre (all in line)"),
+    "theta_a0": Param("rad", "starting arm angle Q(1)"),
+    "theta_w0": Param("rad", "starting wrist-cock angle Q(2), grip relative to arm"),
+    "theta_wlim": Param("rad", "wrist-cock limit angle (default: the start)"),
+    "tau_a0": Param("N m", "arm torque τa0 + τa1 t + τa2 t²: constant term", 0.0),
+    "tau_a1": Param("N m/s", "arm torque rate", 0.0),
+    "tau_a2": Param("N m/s^2", "arm torque quadratic coefficient", 0.0),
+    # No cap is given for the fitted arm polynomial; 400 N m is above any human arm torque, so
+    # it never binds on a realistic swing but keeps a wild optimiser trial finite.
+    "tau_amx": _positive("N m", "maximum arm torque magnitude", 400.0),
+    **GRIP_PARAMS,
+    **COMMON,
+}
+
+
+def _build_arm_club_flex(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    _body(rows, 0, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, -p["z2"]))
+    _body(rows, 1, p["M_g"], p["I_g"], (0.0, -p["z_g"]), (0.0, -(p["z3"] - p["z2"])))
+    _body(rows, 2, p["M_s"], p["I_c"], (0.0, -(p["z4"] - p["z3"])), (0.0, 0.0))
+    _face(rows, (0.0, -(p["z5"] - p["z3"])))
+    _joint(rows, 0, c0=p["tau_a0"], c1=p["tau_a1"], c2=p["tau_a2"], cap=p["tau_amx"])
+    _joint(rows, 1, q_lim=p["theta_wlim"], C_stop=p["C_w"], D_stop=p["D_w"], A=p["tau_wmx"],
+           lam=p["lam"], t_sw=p["t_w"], cap=p["tau_wmx"])
+    _joint(rows, 2, C_spring=p["C_s"], D_spring=p["D_s"])
+    rows[:, G_Q0] = p["theta_a0"]
+    rows[:, G_Q0 + 1] = p["theta_w0"]
+
+
+ARM_CLUB_FLEX = Model(
+    "arm-club-flex", "arm, grip and shaft-with-head joined by a torsion spring (section 2(c))",
+    ("arm", "grip", "shaft"), ("arm", "wrist", "shaft"), ARM_CLUB_FLEX_PARAMS, _build_arm_club_flex,
+    {"theta_wlim": "theta_w0"}, 1)
+
+
+# --- shoulder-arm-club with compliant shaft (Tables 3 and 4) -----------------------------------
+
+SAC_PARAMS: dict[str, Param] = {
+    "I_s": _positive("kg m^2", "shoulder inertia about n0"),
+    "y1": _positive("m", "arm-joint (left shoulder) y-coordinate in the shoulder body"),
+    "M_a": _positive("kg", "mass of arms"),
+    "I_a": _positive("kg m^2", "arm principal inertia"),
+    # Table 4 says 'arm mass centre to n0'; in the three-link chain the arm's own joint is the
+    # shoulder, and 0.343 m is 0.40 of the 0.854 m arm, where a straight arm's mass centre sits,
+    # so we measure it from the shoulder joint.
+    "z1": _nonneg("m", "shoulder joint to arm mass centre"),
+    "z2": Param("m", "wrist joint in the arm body (signed: the arm points along −z)", None,
+                -math.inf, 0.0, True),
+    "z3": Param("m", "shaft joint in the grip body (signed, −: below the wrist)", None,
+                -math.inf, 0.0, True),
+    "z5": Param("m", "club-face centre in the grip body with the shaft straight (signed)", None,
+                -math.inf, 0.0, True),
+    # The paper fits z5 alone; the head goes with the face, its mass centre d_face behind it
+    # (Table 3: z5 − z4 = 0.124 m), so a fitted longer club is a longer club, not a moved point.
+    "d_face": _nonneg("m", "head mass centre to face centre along the shaft", 0.124),
+    "C_sa": _nonneg("N m/rad", "arm-stop stiffness", 5000.0),
+    "D_sa": _nonneg("N m s/rad", "arm-stop damping coefficient", 5.0),
+    # A 90° shoulder turn at the top of the backswing (NOTES.md): the re-derivation found the
+    # speed moves −8 … +1 % over −2.0 … −1.0 rad, so this is reported as a sensitivity.
+    "theta_s0": Param("rad", "starting shoulder angle", -math.pi / 2),
+    "theta_arm0": Param("rad", "starting arm angle, relative to the shoulders"),
+    "theta_grip0": Param("rad", "starting wrist-cock angle, grip relative to the arm"),
+    "theta_armlim": Param("rad", "arm-stop limit angle (default: the start)"),
+    "theta_griplim": Param("rad", "wrist-stop limit angle (default: the start)"),
+    "tau_smx": _nonneg("N m", "maximum shoulder torque"),
+    "tau_amx": _nonneg("N m", "maximum arm torque"),
+    "tau_wmx": _nonneg("N m", "maximum wrist torque"),
+    "tau_s2": Param("N m/s", "signed slope added to the shoulder torque after t_s", 0.0),
+    "tau_a1": Param("N m/s", "rate of build-up of arm torque"),
+    "tau_a2": Param("N m/s", "signed slope added to the arm torque after t_a", 0.0),
+    "t_s": Param("s", "time after which the shoulder slope acts", 1.0),
+    "t_a": Param("s", "time after which the arm slope acts", 1.0),
+    "t_w": Param("s", "wrist-torque switch time"),
+    **{k: v for k, v in GRIP_PARAMS.items() if k not in ("t_w", "tau_wmx")},
+    **COMMON,
+}
+
+
+def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    # The shoulder body turns about the fixed hub: only its inertia about n0 matters, so it has
+    # no mass of its own and no gravity load.
+    _body(rows, 0, 0.0, p["I_s"], (0.0, 0.0), (p["y1"], 0.0))
+    _body(rows, 1, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, p["z2"]))
+    _body(rows, 2, p["M_g"], p["I_g"], (0.0, -p["z_g"]), (0.0, p["z3"]))
+    z4 = p["z5"] + p["d_face"]
+    _body(rows, 3, p["M_s"], p["I_c"], (0.0, z4 - p["z3"]), (0.0, 0.0))
+    _face(rows, (0.0, p["z5"] - p["z3"]))
+    # Shoulder: full torque after a tanh(λt) build-up, then the signed slope τ_s2 after t_s,
+    # held within ±τ_smx (NOTES.md reading of the asterisks).
+    _joint(rows, 0, A=p["tau_smx"], lam=p["lam"], t_sw=0.0, s=p["tau_s2"], t2=p["t_s"],
+           cap=p["tau_smx"])
+    _joint(rows, 1, q_lim=p["theta_armlim"], C_stop=p["C_sa"], D_stop=p["D_sa"], c1=p["tau_a1"],
+           s=p["tau_a2"], t2=p["t_a"], cap=p["tau_amx"])
+    _joint(rows, 2, q_lim=p["theta_griplim"], C_stop=p["C_w"], D_stop=p["D_w"], A=p["tau_wmx"],
+           lam=p["lam"], t_sw=p["t_w"], cap=p["tau_wmx"])
+    _joint(rows, 3, C_spring=p["C_s"], D_spring=p["D_s"])
+    rows[:, G_Q0] = p["theta_s0"]
+    rows[:, G_Q0 + 1] = p["theta_arm0"]
+    rows[:, G_Q0 + 2] = p["theta_grip0"]
+
+
+SHOULDER_ARM_CLUB = Model(
+    "shoulder-arm-club",
+    "shoulders about n0, arms on the left shoulder joint, grip and flexible shaft (section 3)",
+    ("shoulders", "arm", "grip", "shaft"), ("shoulders", "arm", "wrist", "shaft"), SAC_PARAMS, _build_sac,
+    {"theta_armlim": "theta_arm0", "theta_griplim": "theta_grip0"}, 2)
+
+MODELS: dict[str, Model] = {m.name: m for m in (ARM_CLUB, ARM_CLUB_FLEX, SHOULDER_ARM_CLUB)}
+
+
+def get_model(name: str) -> Model:
+    """The model called ``name``, or a :class:`ParameterError` listing the known ones."""
+    try:
+        return MODELS[name]
+    except KeyError:
+        raise ParameterError(f"unknown model {name!r} (known: {', '.join(MODELS)})") from None

@@ -1,0 +1,229 @@
+"""Simulate swings: one parameter set or a batch, with results and sampled histories.
+
+``simulate_batch`` is what fitting and optimisation drive: N parameter sets in one call, run in
+parallel by :func:`sim.integrate.integrate_batch`.  ``simulate`` is the one-swing convenience
+with a JSON-ready result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sim.chain import (
+    G_TMAX, J_BASE, J_QLIM, JOINT, O_DRIVE, O_FACE_SPEED, O_FACE_Y, O_FACE_Z, O_JOINT_SPEED, O_JOINT_Y, O_JOINT_Z, O_SPRING,
+    O_STOP, observe_many,
+)
+from sim.integrate import (
+    S_STATUS, S_T_IMPACT, S_T_RELEASE, S_T_VMAX, S_V_IMPACT, S_V_MAX, STATUS_OK, integrate_batch,
+)
+from sim.models import ArrayLike, Model, get_model
+
+#: Fixed RK4 step, s.  Impact speeds agree with a DOP853 rtol 1e-10 reference within 0.01 m/s
+#: on every preset at this step (tests/test_accuracy.py); halving it changes them < 0.004 m/s.
+STEP = 0.002
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Results of N swings.  Times s, speeds m/s, angles rad; NaN where a swing never hit."""
+
+    model: Model
+    rows: np.ndarray
+    status: np.ndarray
+    impact_time: np.ndarray
+    impact_speed: np.ndarray
+    max_speed: np.ndarray
+    max_speed_time: np.ndarray
+    release_time: np.ndarray
+    impact_state: np.ndarray
+    t_samples: np.ndarray
+    states: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        """True where the swing reached the ball."""
+        return self.status == STATUS_OK
+
+    def impact_angles(self) -> np.ndarray:
+        """Absolute body angles θ_k at impact, (N, bodies)."""
+        return self.impact_state[:, : len(self.model.bodies)]
+
+    def history(self, i: int = 0) -> dict[str, np.ndarray]:
+        """Sampled history of swing ``i`` at ``t_samples`` (see docs/sim-api.md)."""
+        return history(self.model, self.rows[i], self.t_samples, self.states[i])
+
+    def positions(self) -> dict[str, np.ndarray]:
+        """Swing-plane (y, z) at ``t_samples`` of shoulder joint, wrist and face: (N, S, 2) each."""
+        out = {name: np.empty(self.states.shape[:2] + (2,)) for name in ("shoulder", "wrist", "head")}
+        for i in range(self.rows.shape[0]):
+            obs = observe_many(self.rows[i], self.t_samples, self.states[i])
+            for name, (y, z) in _position_columns(self.model).items():
+                if name in out:
+                    out[name][i, :, 0] = obs[:, y]
+                    out[name][i, :, 1] = obs[:, z]
+        return out
+
+
+def _joint(model: Model, name: str) -> int | None:
+    return model.joints.index(name) if name in model.joints else None
+
+
+def _position_columns(model: Model) -> dict[str, tuple[int, int]]:
+    """Observation columns of each named point; a chain without shoulders has its hub there."""
+    arm = _joint(model, "arm")
+    wrist = _joint(model, "wrist")
+    shaft = _joint(model, "shaft")
+    return {
+        "shoulder": (O_JOINT_Y + arm, O_JOINT_Z + arm),
+        "wrist": (O_JOINT_Y + wrist, O_JOINT_Z + wrist),
+        "shaft": (O_JOINT_Y + (wrist if shaft is None else shaft),
+                  O_JOINT_Z + (wrist if shaft is None else shaft)),
+        "head": (O_FACE_Y, O_FACE_Z),
+    }
+
+
+def history(model: Model, row: np.ndarray, t: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+    """Named histories at times ``t`` from sampled states: positions, speeds, torques, angles."""
+    obs = observe_many(row, t, states)
+    nb = len(model.bodies)
+    out: dict[str, np.ndarray] = {"t": np.asarray(t, dtype=float)}
+    for name, (y, z) in _position_columns(model).items():
+        out[f"{name}_y"] = obs[:, y]
+        out[f"{name}_z"] = obs[:, z]
+    out["head_speed"] = obs[:, O_FACE_SPEED]
+    wrist = _joint(model, "wrist")
+    out["wrist_speed"] = obs[:, O_JOINT_SPEED + wrist]
+    zero = np.zeros(len(t))
+    for key, joint in (("s", "shoulders"), ("a", "arm"), ("w", "wrist")):
+        j = _joint(model, joint)
+        out[f"tau_{key}"] = zero if j is None else obs[:, O_DRIVE + j]
+    for key, joint in (("a", "arm"), ("w", "wrist")):
+        j = _joint(model, joint)
+        has_stop = j is not None and np.isfinite(row[J_BASE + JOINT * j + J_QLIM])
+        out[f"tau_stop_{key}"] = obs[:, O_STOP + j] if has_stop else zero
+    shaft = _joint(model, "shaft")
+    if shaft is not None:
+        out["tau_shaft"] = obs[:, O_SPRING + shaft]
+    theta = states[:, :nb]
+    omega = states[:, nb: 2 * nb]
+    for j, joint in enumerate(model.joints):
+        prev = theta[:, j - 1] if j else 0.0
+        prev_rate = omega[:, j - 1] if j else 0.0
+        out[f"q_{joint}"] = theta[:, j] - prev
+        out[f"qd_{joint}"] = omega[:, j] - prev_rate
+    for k, body in enumerate(model.bodies):
+        out[f"theta_{body}"] = theta[:, k]
+        out[f"omega_{body}"] = omega[:, k]
+    return out
+
+
+def simulate_batch(
+    model: str | Model,
+    params: Mapping[str, ArrayLike],
+    n: int | None = None,
+    t_samples: np.ndarray | None = None,
+    t_post: float = 0.0,
+    h: float = STEP,
+) -> BatchResult:
+    """Simulate N parameter sets at once.
+
+    ``params`` maps parameter names to scalars or arrays of length N (missing names take their
+    defaults).  With ``t_samples`` (s) the states are sampled there for every swing; integration
+    continues ``t_post`` past impact and to the last sample time.
+    """
+    model = get_model(model) if isinstance(model, str) else model
+    rows = model.rows(params, n)
+    summary, impact_state, states = integrate_batch(rows, h, t_samples, t_post)
+    return BatchResult(
+        model=model, rows=rows, status=summary[:, S_STATUS].astype(int),
+        impact_time=summary[:, S_T_IMPACT], impact_speed=summary[:, S_V_IMPACT],
+        max_speed=summary[:, S_V_MAX], max_speed_time=summary[:, S_T_VMAX],
+        release_time=summary[:, S_T_RELEASE], impact_state=impact_state,
+        t_samples=np.zeros(0) if t_samples is None else np.asarray(t_samples, dtype=float),
+        states=states,
+    )
+
+
+@dataclass(frozen=True)
+class SwingResult:
+    """One simulated swing: impact, release, peak speed and (if sampled) the history."""
+
+    model: str
+    parameters: dict[str, float]
+    reached_ball: bool
+    impact_time: float
+    impact_speed: float
+    max_speed: float
+    max_speed_time: float
+    release_time: float
+    impact_angles: dict[str, float]
+    history: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (NaN becomes None)."""
+        def clean(x: float) -> float | None:
+            return None if not np.isfinite(x) else float(x)
+
+        out: dict[str, Any] = {
+            "model": self.model,
+            "reached_ball": self.reached_ball,
+            "impact_time": clean(self.impact_time),
+            "impact_speed": clean(self.impact_speed),
+            "max_speed": clean(self.max_speed),
+            "max_speed_time": clean(self.max_speed_time),
+            "release_time": clean(self.release_time),
+            "impact_angles": {k: clean(v) for k, v in self.impact_angles.items()},
+            "parameters": self.parameters,
+        }
+        if self.history:
+            out["history"] = history_to_json(self.history)
+        return out
+
+
+def history_to_json(hist: Mapping[str, np.ndarray]) -> dict[str, list[float | None]]:
+    """History arrays as lists, NaN as None, rounded to 1 µm / 0.1 mN m precision."""
+    return {k: [None if not np.isfinite(x) else round(float(x), 7) for x in v] for k, v in hist.items()}
+
+
+def sample_times(t_end: float, sample: float) -> np.ndarray:
+    """Uniform sample times 0, sample, 2 sample, … up to and including ``t_end``."""
+    return np.arange(0.0, t_end + 0.5 * sample, sample)
+
+
+def simulate(
+    model: str | Model,
+    params: Mapping[str, float],
+    sample: float | None = None,
+    t_post: float = 0.0,
+    h: float = STEP,
+) -> SwingResult:
+    """Simulate one swing; with ``sample`` (s) include histories from 0 to impact + ``t_post``."""
+    model = get_model(model) if isinstance(model, str) else model
+    first = simulate_batch(model, params, 1, t_post=t_post, h=h)
+    hist: dict[str, np.ndarray] = {}
+    if sample is not None:
+        t_end = first.impact_time[0] if first.ok[0] else float(first.rows[0][G_TMAX])
+        t_end = t_end + t_post
+        ts = sample_times(t_end, sample)
+        # Include the impact instant itself so a history ends on the ball.
+        if first.ok[0] and ts[-1] < t_end - 1e-12:
+            ts = np.append(ts, t_end)
+        hist = simulate_batch(model, params, 1, t_samples=ts, t_post=t_post, h=h).history(0)
+    table = model.table(params, 1)
+    angles = first.impact_angles()[0]
+    return SwingResult(
+        model=model.name,
+        parameters={k: float(v[0]) for k, v in table.items()},
+        reached_ball=bool(first.ok[0]),
+        impact_time=float(first.impact_time[0]),
+        impact_speed=float(first.impact_speed[0]),
+        max_speed=float(first.max_speed[0]),
+        max_speed_time=float(first.max_speed_time[0]),
+        release_time=float(first.release_time[0]),
+        impact_angles={f"theta_{b}": float(a) for b, a in zip(model.bodies, angles)},
+        history=hist,
+    )
