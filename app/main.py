@@ -55,5 +55,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The dashboard's router is mounted here, outside /api/v1:
     #     from app.dashboard import router as dashboard_router
     #     app.include_router(dashboard_router)
+    from app.dashboard import router as dashboard_router
+    app.include_router(dashboard_router)
     # -----------------------------------------------------------------------------------------
     return app

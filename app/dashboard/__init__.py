@@ -1,0 +1,5 @@
+"""The coach's web dashboard (server-rendered pages) at /dashboard; see :mod:`app.dashboard.routes`."""
+
+from app.dashboard.routes import router
+
+__all__ = ["router"]

@@ -1,0 +1,174 @@
+"""The coach's dashboard: server-rendered pages under /dashboard.
+
+Writes (upload, starting jobs) go through the REST API's own handlers, so validation, storage
+and queueing are the API's; the dashboard only swaps the bearer header for its cookie session
+and turns the API's 4xx answers into a page that shows the message.
+"""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlparse
+
+from fastapi import APIRouter, Form, HTTPException, Request, status
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, RedirectResponse, Response
+from fastapi.templating import Jinja2Templates
+
+from app.api.deps import CeleryDep, SessionDep
+from app.api.errors import owned
+from app.api.routes import jobs as jobs_api
+from app.api.routes import swings as swings_api
+from app.dashboard import data, views
+from app.dashboard.auth import JsonCoach, PageCoach, clear_session, coach_for_token, set_session
+from app.models import TERMINAL, Coach, Golfer, Swing
+from app.schemas import FitJob, JobPublic, OptimizeJob
+
+HERE = Path(__file__).parent
+templates = Jinja2Templates(directory=HERE / "templates")
+router = APIRouter(prefix="/dashboard", include_in_schema=False)
+STATIC = {p.name: p for p in (HERE / "static").iterdir() if p.is_file()}  # the only files served
+_viewer_lock = threading.Lock()
+
+
+def _render(request: Request, name: str, status_code: int = 200, **context: Any) -> HTMLResponse:
+    return templates.TemplateResponse(request, name, context, status_code=status_code)
+
+
+def _see_other(url: str) -> RedirectResponse:
+    return RedirectResponse(url, status_code=status.HTTP_303_SEE_OTHER)
+
+
+def _error_text(exc: HTTPException | RequestValidationError) -> str:
+    if isinstance(exc, RequestValidationError):
+        return "; ".join(str(e.get("msg", e)) for e in exc.errors())
+    return str(exc.detail)
+
+
+@router.get("/static/{name}")
+def static_file(name: str) -> FileResponse:
+    if name not in STATIC:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no static file {name!r}")
+    return FileResponse(STATIC[name])
+
+
+# -- session -------------------------------------------------------------------------------
+@router.get("/login", response_class=HTMLResponse)
+def login_form(request: Request, next: str = "/dashboard/") -> HTMLResponse:
+    return _render(request, "login.html", next=_safe_next(next), error=None)
+
+
+@router.post("/login")
+def login(request: Request, session: SessionDep, token: str = Form(""), next: str = Form("/dashboard/")) -> Response:
+    if coach_for_token(session, token) is None:
+        return _render(request, "login.html", status.HTTP_401_UNAUTHORIZED, next=_safe_next(next),
+                       error="That token does not belong to any coach.")
+    response = _see_other(_safe_next(next))
+    set_session(response, request, token)
+    return response
+
+
+def _safe_next(path: str) -> str:
+    # Only paths inside the dashboard: a login link must not bounce the coach to another site.
+    parsed = urlparse(path)
+    if parsed.scheme or parsed.netloc or not parsed.path.startswith("/dashboard"):
+        return "/dashboard/"
+    return parsed.path
+
+
+@router.post("/logout")
+def logout() -> Response:
+    response = _see_other("/dashboard/login")
+    clear_session(response)
+    return response
+
+
+# -- pages ---------------------------------------------------------------------------------
+@router.get("/", response_class=HTMLResponse)
+def golfers_page(request: Request, coach: PageCoach, session: SessionDep) -> HTMLResponse:
+    return _render(request, "golfers.html", coach=coach, rows=data.golfer_rows(session, coach))
+
+
+def _golfer_page(request: Request, coach: Coach, session: SessionDep, golfer: Golfer,
+                 status_code: int = 200, error: str | None = None) -> HTMLResponse:
+    sessions = data.golfer_sessions(session, coach, golfer)
+    return _render(
+        request, "golfer.html", status_code, coach=coach, golfer=golfer, sessions=sessions,
+        swings=data.golfer_swings(session, golfer), charts=views.golfer_trend_charts(sessions),
+        latest={s.swing_id: s for s in sessions}, error=error,
+    )
+
+
+@router.get("/golfers/{golfer_id}", response_class=HTMLResponse)
+def golfer_page(golfer_id: int, request: Request, coach: PageCoach, session: SessionDep) -> HTMLResponse:
+    return _golfer_page(request, coach, session, owned(session, Golfer, golfer_id, coach))
+
+
+@router.post("/golfers/{golfer_id}/swings")
+async def upload_swing(golfer_id: int, request: Request, coach: PageCoach, session: SessionDep) -> Response:
+    golfer = owned(session, Golfer, golfer_id, coach)
+    try:
+        swing = await swings_api.upload(golfer_id, request, coach, session)
+    except (HTTPException, RequestValidationError) as exc:
+        code = exc.status_code if isinstance(exc, HTTPException) else status.HTTP_422_UNPROCESSABLE_CONTENT
+        return _golfer_page(request, coach, session, golfer, code, f"Upload rejected: {_error_text(exc)}")
+    return _see_other(f"/dashboard/swings/{swing.id}")
+
+
+def _swing_page(request: Request, coach: Coach, session: SessionDep, swing: Swing,
+                status_code: int = 200, error: str | None = None) -> HTMLResponse:
+    bundle = data.swing_bundle(session, swing)
+    golfer = session.get(Golfer, swing.golfer_id)
+    return _render(
+        request, "swing.html", status_code, coach=coach, golfer=golfer, swing=swing, bundle=bundle,
+        charts=views.swing_charts(bundle), params=views.parameter_rows(bundle.fit),
+        active=[j for j in bundle.jobs if j.status not in TERMINAL], error=error,
+        loose_fraction=views.LOOSE_FRACTION,
+    )
+
+
+@router.get("/swings/{swing_id}", response_class=HTMLResponse)
+def swing_page(swing_id: int, request: Request, coach: PageCoach, session: SessionDep) -> HTMLResponse:
+    return _swing_page(request, coach, session, owned(session, Swing, swing_id, coach))
+
+
+@router.post("/swings/{swing_id}/jobs")
+def start_job(swing_id: int, request: Request, coach: PageCoach, session: SessionDep, celery: CeleryDep,
+              kind: str = Form(...)) -> Response:
+    swing = owned(session, Swing, swing_id, coach)
+    specs = {"fit": lambda: FitJob(kind="fit"), "optimize": lambda: OptimizeJob(kind="optimize")}
+    if kind not in specs:
+        return _swing_page(request, coach, session, swing, status.HTTP_422_UNPROCESSABLE_CONTENT,
+                           f"Unknown job kind {kind!r}: choose fit or optimize.")
+    try:
+        swings_api.create_job(swing_id, specs[kind](), coach, session, celery)
+    except (HTTPException, RequestValidationError) as exc:
+        code = exc.status_code if isinstance(exc, HTTPException) else status.HTTP_422_UNPROCESSABLE_CONTENT
+        return _swing_page(request, coach, session, swing, code, f"Could not start the {kind} job: {_error_text(exc)}")
+    return _see_other(f"/dashboard/swings/{swing_id}#jobs")
+
+
+@router.get("/jobs/{job_id}.json")
+def job_progress(job_id: int, coach: JsonCoach, session: SessionDep) -> JSONResponse:
+    job = jobs_api.read(job_id, coach, session)
+    return JSONResponse(JobPublic.model_validate(job).model_dump(mode="json"))
+
+
+@router.get("/swings/{swing_id}/view")
+def view_3d(swing_id: int, request: Request, coach: PageCoach, session: SessionDep) -> Response:
+    """Authorise this coach for this swing's 3-D view and send him there with a fresh token."""
+    owned(session, Swing, swing_id, coach)
+    return _see_other(_viewer(request).url_for(swing_id))
+
+
+def _viewer(request: Request):
+    """The app's viewer; started on first use when ``downswing serve`` did not start one."""
+    from app.viewer import start_viewer
+
+    state = request.app.state
+    with _viewer_lock:
+        if getattr(state, "viewer", None) is None:
+            state.viewer = start_viewer(state.settings)
+        return state.viewer
