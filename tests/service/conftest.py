@@ -1,0 +1,101 @@
+"""Fixtures for the service tests: an API client on a given configuration, coaches, swings."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from functools import lru_cache
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+from tests.conftest import service_env, settings_from
+
+API = "/api/v1"
+
+
+class Api:
+    """A TestClient on one service configuration, with the admin token at hand."""
+
+    def __init__(self, env: dict[str, str]) -> None:
+        self.env = env
+        self.settings = settings_from(env)
+        self.client = TestClient(create_app(self.settings), raise_server_exceptions=False)
+        self.client.__enter__()  # runs the lifespan: migrations
+
+    def close(self) -> None:
+        self.client.__exit__(None, None, None)
+
+    def request(self, method: str, path: str, token: str | None = None, **kw):
+        headers = kw.pop("headers", {})
+        if token:
+            headers["Authorization"] = f"Bearer {token}"
+        return self.client.request(method, API + path, headers=headers, **kw)
+
+    def coach(self, name: str = "coach") -> str:
+        r = self.request("POST", "/coaches", self.env["DOWNSWING_ADMIN_TOKEN"], json={"name": name})
+        assert r.status_code == 201, r.text
+        return r.json()["token"]
+
+    def golfer(self, token: str, **body) -> dict:
+        body = {"name": "Guy", "height_m": 1.83, "mass_kg": 90.0, **body}
+        r = self.request("POST", "/golfers", token, json=body)
+        assert r.status_code == 201, r.text
+        return r.json()
+
+    def upload_csv(self, token: str, golfer_id: int, text: str, **meta) -> dict:
+        r = self.request("POST", f"/golfers/{golfer_id}/swings", token,
+                         files={"file": ("swing.csv", text, "text/csv")}, data=meta)
+        assert r.status_code == 201, r.text
+        return r.json()
+
+    def job(self, token: str, swing_id: int, **spec) -> dict:
+        r = self.request("POST", f"/swings/{swing_id}/jobs", token, json=spec)
+        assert r.status_code == 202, r.text
+        return r.json()
+
+    def wait(self, token: str, job_id: int, timeout: float = 120, until=("succeeded", "failed", "cancelled"),
+             seen: list | None = None) -> dict:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            job = self.request("GET", f"/jobs/{job_id}", token).json()
+            if seen is not None:
+                seen.append(job)
+            if job["status"] in until:
+                return job
+            time.sleep(0.2)
+        raise TimeoutError(f"job {job_id} still {job['status']} after {timeout} s: {job}")
+
+
+@pytest.fixture
+def api(tmp_path) -> Iterator[Api]:
+    """The API on the laptop defaults (SQLite + embedded broker under a temporary data dir)."""
+    a = Api(service_env(tmp_path / "data"))
+    yield a
+    a.close()
+
+
+@pytest.fixture
+def backend_api(backend_env) -> Iterator[Api]:
+    """The API on each backend: embedded defaults, and PostgreSQL + Redis."""
+    a = Api(backend_env)
+    yield a
+    a.close()
+
+
+@lru_cache
+def swing_csv(golfer: str = "gmh", noise_m: float = 0.002, seed: int = 0) -> str:
+    """A recording of one of the paper's golfers: his best-fit swing simulated by sim,
+    sampled every 10 ms, with a few millimetres of measurement noise (see paper NOTES)."""
+    from sim.presets import preset
+    from sim.recording import Recording
+    from sim.simulate import simulate
+
+    model, params = preset(golfer)
+    h = simulate(model, params, sample=0.01).to_dict()["history"]
+    # Keep the 10 ms grid; the history also carries the impact instant, off the grid.
+    keep = [i for i, t in enumerate(h["t"]) if abs(t / 0.01 - round(t / 0.01)) < 1e-6]
+    xy = lambda body: [[h[f"{body}_y"][i], h[f"{body}_z"][i]] for i in keep]  # noqa: E731
+    rec = Recording(t=[h["t"][i] for i in keep], wrist=xy("wrist"), club=xy("head"), shoulder=xy("shoulder"))
+    return rec.with_noise(noise_m, seed=seed).to_csv()
