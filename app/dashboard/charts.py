@@ -24,6 +24,7 @@ class Series:
     colour: str = ""
     dashed: bool = False
     markers: bool = False  # points instead of a line (measured data)
+    dots: bool = False  # a line with a dot at each point (one per session)
 
 
 def nice_ticks(lo: float, hi: float, target: int = 5) -> list[float]:
@@ -127,6 +128,8 @@ def line_chart(
                 f'<path class="series" data-series="{name}" clip-path="url(#clip-{escape(chart_id)})" d="{d}" '
                 f'stroke="{colour}" fill="none" stroke-width="1.8"{dash}/>'
             )
+            if s.dots:
+                parts.append("".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="3" fill="{colour}"/>' for a, b in pts))
         ly = top + 14 + 14 * i
         parts.append(
             f'<rect class="legend" x="{legend_x + pw - 170}" y="{ly - 8}" width="10" height="10" fill="{colour}"/>'

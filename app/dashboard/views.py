@@ -26,12 +26,12 @@ def golfer_trend_charts(sessions: list[SessionPoint]) -> list[Markup]:
     days = [(s.date - first).days + i * 1e-3 for i, s in enumerate(sessions)]  # same-day sessions stay in order
     x_label = f"days since {first:%d %b %Y}"
     strengths = [
-        Series(label, days, [_num(s.strengths.get(key)) for s in sessions], colour=c)
+        Series(label, days, [_num(s.strengths.get(key)) for s in sessions], colour=c, dots=True)
         for (key, label), c in zip(STRENGTHS, ("#e0781e", "#1e50e6", "#14aa3c"))
     ]
     speeds = [
-        Series("fitted impact speed", days, [_num(s.impact_speed) for s in sessions], colour=FIT_COLOUR),
-        Series("near-optimal speed", days, [_num(s.optimized_speed) for s in sessions], colour=OPT_COLOUR, dashed=True),
+        Series("fitted impact speed", days, [_num(s.impact_speed) for s in sessions], colour=FIT_COLOUR, dots=True),
+        Series("near-optimal speed", days, [_num(s.optimized_speed) for s in sessions], colour=OPT_COLOUR, dashed=True, dots=True),
     ]
     return [
         line_chart(strengths, title="Fitted strengths", x_label=x_label, y_label="torque (N m)", chart_id="trend-strengths"),
@@ -54,16 +54,18 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
     opt_h = (bundle.optimize or {}).get("history")
     charts: dict[str, Markup] = {}
     rec = bundle.recording
-    pos: list[Series] = [
-        Series("recorded wrist", rec["wrist"][:, 0].tolist(), rec["wrist"][:, 1].tolist(), colour="#111111", markers=True),
-        Series("recorded club head", rec["club"][:, 0].tolist(), rec["club"][:, 1].tolist(), colour="#d01414", markers=True),
-    ]
+    pos: list[Series] = []
     fitted = (bundle.fit or {}).get("fitted")
     if fitted:
         pos += [
             Series("fitted wrist", fitted["wrist_y"], fitted["wrist_z"], colour="#555555"),
             Series("fitted club head", fitted["head_y"], fitted["head_z"], colour=FIT_COLOUR),
         ]
+    # Measured points last, so the fitted lines do not hide them.
+    pos += [
+        Series("recorded wrist", rec["wrist"][:, 0].tolist(), rec["wrist"][:, 1].tolist(), colour="#111111", markers=True),
+        Series("recorded club head", rec["club"][:, 0].tolist(), rec["club"][:, 1].tolist(), colour="#d01414", markers=True),
+    ]
     charts["positions"] = line_chart(
         pos, title="Measured and fitted positions in the swing plane", x_label="y toward target (m)",
         y_label="z up the plane (m)", width=560, height=420, equal_aspect=True, chart_id="positions",
