@@ -117,7 +117,7 @@ class Model:
                 where = f" (set {i})" if values.size > 1 else ""
                 bounds = f"{'(' if spec.lower_open else '['}{spec.lower:g}, {spec.upper:g}]"
                 raise ParameterError(
-                    f"parameter {name!r} = {values[i]!r}{where} is outside {bounds} {spec.unit}: "
+                    f"parameter {name!r} = {values[i]:g}{where} is outside {bounds} {spec.unit}: "
                     f"{spec.doc}")
         for limit, start in self.limits.items():
             bad = table[start] < table[limit]
