@@ -110,6 +110,7 @@ class SwingDetail(SwingPublic):
 
 
 # -- jobs ------------------------------------------------------------------------------------
+JobId = Annotated[int, Field(ge=1, le=2**31 - 1)]
 Budget = Annotated[float, Field(gt=0, le=86_400, description="seconds; the work returns its best so far")]
 
 
@@ -123,14 +124,14 @@ class FitJob(Strict):
 class OptimizeJob(Strict):
     kind: Literal["optimize"]
     free: Literal["paper", "timing"] = "paper"
-    fit_job_id: int | None = Field(None, description="fit to start from; default the swing's latest")
+    fit_job_id: JobId | None = Field(None, description="fit to start from; default the swing's latest")
     time_budget: Budget | None = None
 
 
 class StudyJob(Strict):
     kind: Literal["study"]
     study: Literal["factoring", "scaling", "sensitivity"]
-    fit_job_id: int | None = Field(None, description="fit to study; default the swing's latest")
+    fit_job_id: JobId | None = Field(None, description="fit to study; default the swing's latest")
     time_budget: Budget | None = None
 
 

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from typing import Annotated
 
 from celery import Celery
-from fastapi import Depends, HTTPException, Request, status
+from fastapi import Depends, HTTPException, Path, Query, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlmodel import Session, select
 
@@ -64,3 +64,11 @@ def require_admin(settings: SettingsDep, credentials: Credentials) -> None:
 
 
 CoachDep = Annotated[Coach, Depends(current_coach)]
+
+
+# Row ids are 32-bit (PostgreSQL INTEGER): a larger id names no row, and the database drivers
+# refuse to bind it, so it is rejected up front as a 422.
+MAX_ID = 2**31 - 1
+Id = Annotated[int, Path(ge=1, le=MAX_ID)]
+Offset = Annotated[int, Query(ge=0, le=MAX_ID)]
+Limit = Annotated[int, Query(ge=1, le=1000)]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Query, Response, status
 from sqlmodel import col, select
 
-from app.api.deps import CoachDep, SessionDep
+from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import owned
 from app.api.present import result_public
 from app.models import Golfer, JobStatus, Job, Result, Swing, utcnow
@@ -36,19 +36,19 @@ def create(body: GolferCreate, coach: CoachDep, session: SessionDep) -> Golfer:
 
 @router.get("", response_model=list[GolferPublic])
 def list_(coach: CoachDep, session: SessionDep,
-          offset: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=1000)) -> list[Golfer]:
+          offset: Offset = 0, limit: Limit = 100) -> list[Golfer]:
     q = select(Golfer).where(Golfer.coach_id == coach.id).order_by(Golfer.id).offset(offset).limit(limit)
     return list(session.exec(q).all())
 
 
 @router.get("/{golfer_id}", response_model=GolferPublic)
-def read(golfer_id: int, coach: CoachDep, session: SessionDep) -> Golfer:
+def read(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Golfer:
     return owned(session, Golfer, golfer_id, coach)
 
 
 @router.patch("/{golfer_id}", response_model=GolferPublic,
               summary="Update; a new height or mass rescales his body parameters")
-def update(golfer_id: int, body: GolferUpdate, coach: CoachDep, session: SessionDep) -> Golfer:
+def update(golfer_id: Id, body: GolferUpdate, coach: CoachDep, session: SessionDep) -> Golfer:
     golfer = owned(session, Golfer, golfer_id, coach)
     changes = body.model_dump(exclude_unset=True, exclude_none=True)
     for key, value in changes.items():
@@ -64,7 +64,7 @@ def update(golfer_id: int, body: GolferUpdate, coach: CoachDep, session: Session
 
 @router.delete("/{golfer_id}", status_code=status.HTTP_204_NO_CONTENT,
                summary="Delete him with his swings, jobs and results")
-def delete(golfer_id: int, coach: CoachDep, session: SessionDep) -> Response:
+def delete(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Response:
     golfer = owned(session, Golfer, golfer_id, coach)
     session.delete(golfer)  # the foreign keys cascade to swings, jobs and results
     session.commit()
@@ -73,7 +73,7 @@ def delete(golfer_id: int, coach: CoachDep, session: SessionDep) -> Response:
 
 @router.get("/{golfer_id}/results", response_model=list[ResultPublic],
             summary="All results of his swings, newest first")
-def results(golfer_id: int, coach: CoachDep, session: SessionDep,
+def results(golfer_id: Id, coach: CoachDep, session: SessionDep,
             kind: str | None = Query(None, pattern="^(fit|optimize|study)$"),
             include_arrays: bool = Query(False, description="include histories and residuals")
             ) -> list[ResultPublic]:
@@ -86,7 +86,7 @@ def results(golfer_id: int, coach: CoachDep, session: SessionDep,
 
 @router.get("/{golfer_id}/history", response_model=GolferHistory,
             summary="How his fitted strengths and speed change across sessions")
-def history(golfer_id: int, coach: CoachDep, session: SessionDep) -> GolferHistory:
+def history(golfer_id: Id, coach: CoachDep, session: SessionDep) -> GolferHistory:
     owned(session, Golfer, golfer_id, coach)
     rows = session.exec(
         select(Result, Swing).join(Swing, Swing.id == Result.swing_id)

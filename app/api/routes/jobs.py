@@ -6,7 +6,7 @@ from fastapi import APIRouter, HTTPException, Query, status
 from sqlalchemy import update
 from sqlmodel import col, select
 
-from app.api.deps import CoachDep, SessionDep
+from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import owned
 from app.api.present import result_public
 from app.models import TERMINAL, Job, JobStatus, Result, utcnow
@@ -17,7 +17,7 @@ router = APIRouter(prefix="/jobs", tags=["jobs"])
 
 @router.get("", response_model=list[JobPublic], summary="The coach's jobs, newest first")
 def list_(coach: CoachDep, session: SessionDep, status_: Status | None = Query(None, alias="status"),
-          offset: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=1000)) -> list[Job]:
+          offset: Offset = 0, limit: Limit = 100) -> list[Job]:
     q = select(Job).where(Job.coach_id == coach.id)
     if status_:
         q = q.where(Job.status == status_)
@@ -25,13 +25,13 @@ def list_(coach: CoachDep, session: SessionDep, status_: Status | None = Query(N
 
 
 @router.get("/{job_id}", response_model=JobPublic)
-def read(job_id: int, coach: CoachDep, session: SessionDep) -> Job:
+def read(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
     return owned(session, Job, job_id, coach)
 
 
 @router.post("/{job_id}/cancel", response_model=JobPublic,
              summary="Cancel: a queued job at once, a running one at its next progress check")
-def cancel(job_id: int, coach: CoachDep, session: SessionDep) -> Job:
+def cancel(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
     job = owned(session, Job, job_id, coach)
     if job.status in TERMINAL:
         raise HTTPException(status.HTTP_409_CONFLICT, f"job {job_id} has already {job.status}")
@@ -47,7 +47,7 @@ def cancel(job_id: int, coach: CoachDep, session: SessionDep) -> Job:
 
 
 @router.get("/{job_id}/result", response_model=ResultPublic, summary="The result of a succeeded job")
-def result(job_id: int, coach: CoachDep, session: SessionDep,
+def result(job_id: Id, coach: CoachDep, session: SessionDep,
            include_arrays: bool = Query(True, description="include histories and residuals")) -> ResultPublic:
     job = owned(session, Job, job_id, coach)
     row = session.exec(select(Result).where(Result.job_id == job.id)).first()

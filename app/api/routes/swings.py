@@ -13,7 +13,7 @@ from starlette.datastructures import UploadFile
 from starlette.formparsers import MultiPartException
 
 from app import arrays
-from app.api.deps import CeleryDep, CoachDep, SessionDep
+from app.api.deps import CeleryDep, CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import from_pydantic, invalid, owned
 from app.api.present import result_public, swing_detail
 from app.jobs import send_job
@@ -98,7 +98,7 @@ async def _parse_upload(request: Request) -> tuple[Any, SwingMeta, str]:
 @router.post("/golfers/{golfer_id}/swings", status_code=status.HTTP_201_CREATED,
              response_model=SwingPublic, openapi_extra=_UPLOAD_DOC,
              summary="Upload a recording (CSV file or JSON body) with date, club and label")
-async def upload(golfer_id: int, request: Request, coach: CoachDep, session: SessionDep) -> Swing:
+async def upload(golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep) -> Swing:
     golfer = owned(session, Golfer, golfer_id, coach)
     recording, meta, source = await _parse_upload(request)
     samples = {"t": recording.t, "wrist": recording.wrist, "club": recording.club}
@@ -118,8 +118,8 @@ async def upload(golfer_id: int, request: Request, coach: CoachDep, session: Ses
 
 
 @router.get("/golfers/{golfer_id}/swings", response_model=list[SwingPublic])
-def list_(golfer_id: int, coach: CoachDep, session: SessionDep,
-          offset: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=1000)) -> list[Swing]:
+def list_(golfer_id: Id, coach: CoachDep, session: SessionDep,
+          offset: Offset = 0, limit: Limit = 100) -> list[Swing]:
     owned(session, Golfer, golfer_id, coach)
     q = (select(Swing).where(Swing.golfer_id == golfer_id)
          .order_by(Swing.recorded_on, Swing.id).offset(offset).limit(limit))
@@ -127,19 +127,19 @@ def list_(golfer_id: int, coach: CoachDep, session: SessionDep,
 
 
 @router.get("/swings/{swing_id}", response_model=SwingDetail, summary="A swing with its samples")
-def read(swing_id: int, coach: CoachDep, session: SessionDep) -> SwingDetail:
+def read(swing_id: Id, coach: CoachDep, session: SessionDep) -> SwingDetail:
     return swing_detail(owned(session, Swing, swing_id, coach))
 
 
 @router.delete("/swings/{swing_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete(swing_id: int, coach: CoachDep, session: SessionDep) -> None:
+def delete(swing_id: Id, coach: CoachDep, session: SessionDep) -> None:
     session.delete(owned(session, Swing, swing_id, coach))  # cascades to its jobs and results
     session.commit()
 
 
 @router.get("/swings/{swing_id}/results", response_model=list[ResultPublic],
             summary="Fits, near-optimal swings and studies of this swing, newest first")
-def results(swing_id: int, coach: CoachDep, session: SessionDep,
+def results(swing_id: Id, coach: CoachDep, session: SessionDep,
             kind: str | None = Query(None, pattern="^(fit|optimize|study)$"),
             include_arrays: bool = Query(True, description="include histories and residuals")
             ) -> list[ResultPublic]:
@@ -152,7 +152,7 @@ def results(swing_id: int, coach: CoachDep, session: SessionDep,
 
 @router.post("/swings/{swing_id}/jobs", status_code=status.HTTP_202_ACCEPTED, response_model=JobPublic,
              summary="Queue a fit, a near-optimal search or a study of this swing")
-def create_job(swing_id: int, spec: JobCreate, coach: CoachDep, session: SessionDep,
+def create_job(swing_id: Id, spec: JobCreate, coach: CoachDep, session: SessionDep,
                celery: CeleryDep) -> Job:
     swing = owned(session, Swing, swing_id, coach)
     options = spec.model_dump(exclude={"kind"}, exclude_none=True)
@@ -176,7 +176,7 @@ def create_job(swing_id: int, spec: JobCreate, coach: CoachDep, session: Session
 
 
 @router.get("/swings/{swing_id}/jobs", response_model=list[JobPublic])
-def list_jobs(swing_id: int, coach: CoachDep, session: SessionDep) -> list[Job]:
+def list_jobs(swing_id: Id, coach: CoachDep, session: SessionDep) -> list[Job]:
     owned(session, Swing, swing_id, coach)
     return list(session.exec(select(Job).where(Job.swing_id == swing_id).order_by(Job.id)).all())
 

@@ -1,0 +1,69 @@
+"""Deployment pieces: docker-compose.yml validates offline, migrations apply and match the models."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+import sqlalchemy as sa
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from sqlmodel import SQLModel
+
+from app.migrate import alembic_config, upgrade
+from tests.conftest import ROOT, require_service, service_env, settings_from
+
+
+def test_docker_compose_config_is_valid():
+    exe = shutil.which("docker-compose")
+    require_service("docker-compose", exe is not None, "apt-get install docker-compose (./dev test does)")
+    check = subprocess.run([exe, "-f", "docker-compose.yml", "config", "-q"], cwd=ROOT,
+                           capture_output=True, text=True, timeout=60)
+    assert check.returncode == 0, check.stderr
+    import yaml
+
+    config = yaml.safe_load(subprocess.run([exe, "-f", "docker-compose.yml", "config"], cwd=ROOT,
+                                           capture_output=True, text=True, timeout=60, check=True).stdout)
+    services = config["services"]
+    assert set(services) == {"postgres", "redis", "migrations", "api", "worker"}
+    for name in ("postgres", "redis", "api", "worker"):
+        assert "healthcheck" in services[name], name
+    for name in ("api", "worker"):
+        env = services[name]["environment"]
+        assert env["DOWNSWING_REDIS_URL"].startswith("redis://redis")
+        assert env["DOWNSWING_DATABASE_URL"].startswith("postgresql+psycopg://")
+        assert services[name]["depends_on"]["migrations"]["condition"] == "service_completed_successfully"
+    assert "replicas" not in services["worker"].get("deploy", {})  # scalable with --scale
+    assert "container_name" not in services["worker"]
+
+
+def _schema_diff(url: str) -> list:
+    engine = sa.create_engine(url)
+    with engine.connect() as conn:
+        ctx = MigrationContext.configure(conn, opts={"compare_type": True})
+        diff = compare_metadata(ctx, SQLModel.metadata)
+    engine.dispose()
+    return diff
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
+def test_migrations_upgrade_downgrade_and_match_the_models(request, tmp_path, backend):
+    from alembic import command
+
+    import app.models  # noqa: F401
+
+    url = request.getfixturevalue("postgres_url") if backend == "postgres" else None
+    settings = settings_from(service_env(tmp_path / "d", url))
+    upgrade(settings)
+    upgrade(settings)  # idempotent
+    assert _schema_diff(settings.sqlalchemy_url) == []
+    from app.db import get_engine
+
+    cfg = alembic_config(settings)
+    with get_engine(settings).connect() as conn:
+        cfg.attributes["connection"] = conn
+        command.downgrade(cfg, "base")
+    assert set(sa.inspect(sa.create_engine(settings.sqlalchemy_url)).get_table_names()) <= {"alembic_version"}
+    upgrade(settings)
+    assert _schema_diff(settings.sqlalchemy_url) == []
