@@ -190,8 +190,8 @@ def history_to_json(hist: Mapping[str, np.ndarray]) -> dict[str, list[float | No
 
 
 def sample_times(t_end: float, sample: float) -> np.ndarray:
-    """Uniform sample times 0, sample, 2 sample, … up to and including ``t_end``."""
-    return np.arange(0.0, t_end + 0.5 * sample, sample)
+    """Uniform sample times 0, sample, 2 sample, … not beyond ``t_end``."""
+    return np.arange(0.0, t_end + 1e-9, sample)
 
 
 def simulate(
