@@ -1,0 +1,103 @@
+"""The downswing command line: JSON figures, one-line errors with exit status 2."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from sim.cli import app
+
+runner = CliRunner()
+
+
+def run_json(*args: str) -> dict:
+    result = runner.invoke(app, [*args, "--json"])
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout)
+
+
+def test_simulate_prints_impact_speed_and_time() -> None:
+    out = run_json("simulate", "--preset", "lampsas-2b")
+    assert out["impact_speed"] == pytest.approx(65.69, rel=5e-3)
+    assert 0.2 < out["impact_time"] < 0.25
+    assert "history" not in out
+
+
+def test_set_turns_gravity_off_and_drag_on() -> None:
+    base = run_json("simulate", "--preset", "lampsas-2b")["impact_speed"]
+    flat = run_json("simulate", "--preset", "lampsas-2b", "--set", "phi=1.5707963")["impact_speed"]
+    drag = run_json("simulate", "--preset", "lampsas-2b", "--set", "C_d=0.4")["impact_speed"]
+    assert base - flat == pytest.approx(1.36, abs=0.05)
+    assert base - drag == pytest.approx(0.32, abs=0.05)
+
+
+def test_sampled_histories_every_10_ms() -> None:
+    out = run_json("simulate", "--preset", "gmh", "--sample", "0.01")
+    hist = out["history"]
+    assert hist["t"][:3] == pytest.approx([0.0, 0.01, 0.02])
+    assert hist["t"][-1] == pytest.approx(out["impact_time"])
+    assert {"shoulder_y", "wrist_z", "head_y", "tau_s", "tau_stop_w", "q_wrist"} <= set(hist)
+    assert len(hist["head_y"]) == len(hist["t"])
+
+
+def test_scale_gives_root_l_speed() -> None:
+    base = run_json("simulate", "--preset", "gw")["impact_speed"]
+    big = run_json("simulate", "--preset", "gw", "--scale", "1.21")["impact_speed"]
+    assert big / base == pytest.approx(1.1, rel=1e-4)
+
+
+def test_release_angles() -> None:
+    out = run_json("release", "--preset", "lampsas")
+    assert out["theta_rel_step"] == pytest.approx(0.937, abs=0.002)
+    assert out["theta_rel_ramp"] == pytest.approx(1.249, abs=0.002)
+    assert out["table_geometry"]["theta_rel_step"] == pytest.approx(0.852, abs=0.001)
+    assert out["simulated"]["table"]["theta_rel_step"] == pytest.approx(0.852, rel=3e-3)
+
+
+def test_sweep_runs_one_batch_and_reports_the_best() -> None:
+    out = run_json("sweep", "--preset", "gmh", "--vary", "t_w=0:0.15", "--vary",
+                   "tau_a1=2000:8000", "--n", "64", "--seed", "3")
+    speeds = out["impact_speed"]
+    assert len(speeds) == 64 and out["reached_ball"] == 64
+    assert out["best"]["impact_speed"] == pytest.approx(max(speeds))
+    assert 0.0 <= out["best"]["parameters"]["t_w"] <= 0.15
+    again = run_json("sweep", "--preset", "gmh", "--vary", "t_w=0:0.15", "--vary",
+                     "tau_a1=2000:8000", "--n", "64", "--seed", "3")
+    assert again["impact_speed"] == speeds
+
+
+@pytest.mark.parametrize("args, message", [
+    (["simulate", "--preset", "tiger"], "unknown preset 'tiger'"),
+    (["simulate", "--preset", "gmh", "--set", "wings=2"], "unknown parameter 'wings'"),
+    (["simulate", "--preset", "gmh", "--set", "M_a=heavy"], "not a number"),
+    (["simulate", "--preset", "gmh", "--set", "M_a"], "expected NAME=VALUE"),
+    (["simulate", "--preset", "gmh", "--set", "M_a=-3"], "'M_a' = -3"),
+    (["simulate", "--preset", "gmh", "--sample", "5"], "--sample"),
+    (["release", "--preset", "gmh"], "needs an arm-club preset"),
+    (["sweep", "--preset", "gmh", "--vary", "t_w=0.2:0.1"], "LO must not exceed HI"),
+    (["sweep", "--preset", "gmh", "--vary", "nose=0:1"], "unknown parameter 'nose'"),
+])
+def test_bad_input_is_one_line_and_exit_2(args: list[str], message: str) -> None:
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0]
+    assert "Traceback" not in result.output
+
+
+def test_installed_console_script_exit_status() -> None:
+    """The real entry point, in a fresh interpreter: JSON on stdout, exit 2 on bad input."""
+    downswing = str(Path(sys.executable).with_name("downswing"))
+    ok = subprocess.run([downswing, "simulate", "--preset", "bjh", "--json"],
+                        capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0, ok.stderr
+    assert math.isfinite(json.loads(ok.stdout)["impact_speed"])
+    bad = subprocess.run([downswing, "simulate", "--preset", "nope"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == ["downswing: error: unknown preset 'nope' "
+                                               "(known: lampsas, lampsas-2b, bjh, gmh, gw)"]
