@@ -1,0 +1,22 @@
+"""downswing's numerical core: the mechanics of the golf swing (R. S. Sharp).
+
+Pure numerics — no web, database or task-queue imports.  SI units throughout; swing-plane
+coordinates have their origin at the hub n0, ``y`` horizontal toward the target, ``z`` up the
+plane.  The public names are re-exported here; modules hold one idea of the paper each.
+"""
+
+from sim.models import MODELS, Model, ParameterError, get_model
+from sim.presets import PRESETS, preset, standard_man
+from sim.progress import Cancelled, Progress
+from sim.recording import Recording, RecordingError
+from sim.scaling import scale
+from sim.simulate import BatchResult, SwingResult, simulate, simulate_batch
+
+__all__ = [
+    "MODELS", "Model", "ParameterError", "get_model",
+    "PRESETS", "preset", "standard_man",
+    "Cancelled", "Progress",
+    "Recording", "RecordingError",
+    "scale",
+    "BatchResult", "SwingResult", "simulate", "simulate_batch",
+]
