@@ -14,7 +14,8 @@ from sim.cli import app
 
 from app.core.config import get_settings
 
-console = Console(stderr=True)  # messages on stderr: stdout carries only what scripts read (the token)
+# Messages go to stderr, unwrapped (URLs stay whole); stdout carries only the token.
+console = Console(stderr=True, soft_wrap=True)
 db_app = typer.Typer(no_args_is_help=True, help="Database schema (Alembic migrations).")
 coach_app = typer.Typer(no_args_is_help=True, help="Coach accounts.")
 app.add_typer(db_app, name="db")

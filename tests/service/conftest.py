@@ -85,17 +85,11 @@ def backend_api(backend_env) -> Iterator[Api]:
 
 
 @lru_cache
-def swing_csv(golfer: str = "gmh", noise_m: float = 0.002, seed: int = 0) -> str:
-    """A recording of one of the paper's golfers: his best-fit swing simulated by sim,
-    sampled every 10 ms, with a few millimetres of measurement noise (see paper NOTES)."""
+def swing_csv(golfer: str = "gmh", noise_mm: float = 2.0, seed: int = 0) -> str:
+    """A recording of one of the paper's golfers: his best-fit swing simulated by sim and
+    sampled every 10 ms with a few millimetres of measurement noise (paper NOTES, "Swing data")."""
     from sim.presets import preset
-    from sim.recording import Recording
-    from sim.simulate import simulate
+    from sim.synth import synthesize
 
     model, params = preset(golfer)
-    h = simulate(model, params, sample=0.01).to_dict()["history"]
-    # Keep the 10 ms grid; the history also carries the impact instant, off the grid.
-    keep = [i for i, t in enumerate(h["t"]) if abs(t / 0.01 - round(t / 0.01)) < 1e-6]
-    xy = lambda body: [[h[f"{body}_y"][i], h[f"{body}_z"][i]] for i in keep]  # noqa: E731
-    rec = Recording(t=[h["t"][i] for i in keep], wrist=xy("wrist"), club=xy("head"), shoulder=xy("shoulder"))
-    return rec.with_noise(noise_m, seed=seed).to_csv()
+    return synthesize(model, params, noise_mm=noise_mm, seed=seed, shoulder=True).to_csv()

@@ -1,0 +1,185 @@
+"""Jobs through real Celery worker processes, on the embedded defaults and on PostgreSQL + Redis:
+upload -> fit -> optimize -> study -> results end to end; a worker SIGKILLed mid-fit; cancelling;
+duplicate deliveries; failures recorded on the job row."""
+
+from __future__ import annotations
+
+import datetime as dt
+import time
+
+import pytest
+from sqlmodel import Session, select
+
+from app.db import get_engine
+from app.jobs import send_job
+from app.models import Job, Result
+from tests.service.conftest import Api, swing_csv
+
+FIT_BUDGET = 3.0  # seconds: sim.fit returns its best so far, keeping the suite quick
+
+
+def _db_job(api: Api, job_id: int) -> Job:
+    with Session(get_engine(api.settings)) as s:
+        return s.get(Job, job_id)
+
+
+def _results_of(api: Api, job_id: int) -> list[Result]:
+    with Session(get_engine(api.settings)) as s:
+        return list(s.exec(select(Result).where(Result.job_id == job_id)).all())
+
+
+def _wait_running(api: Api, token: str, job_id: int, timeout: float = 90) -> dict:
+    """Until the job is running and sim has reported progress (it is mid-computation)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        job = api.request("GET", f"/jobs/{job_id}", token).json()
+        if job["status"] == "running" and job["progress"] > 0:
+            return job
+        assert job["status"] in ("queued", "running"), job
+        time.sleep(0.1)
+    raise TimeoutError(f"job {job_id} not running with progress after {timeout} s: {job}")
+
+
+def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker):
+    api = Api(backend_env)
+    start_worker(api.env)
+    token = api.coach()
+    g = api.golfer(token, name="G. M. Hunt", height_m=1.83, mass_kg=90.0)
+    s1 = api.upload_csv(token, g["id"], swing_csv("gmh"), date="2024-03-01", club="driver", label="first")
+
+    fit = api.job(token, s1["id"], kind="fit", time_budget=FIT_BUDGET)
+    seen: list[dict] = []
+    done = api.wait(token, fit["id"], seen=seen)
+    assert done["status"] == "succeeded", done
+    assert done["progress"] == 1.0 and done["error"] is None and done["attempts"] == 1
+    assert done["created_at"] <= done["started_at"] <= done["finished_at"]
+    assert any(j["status"] == "running" and 0 < j["progress"] < 1 and j["message"] for j in seen), \
+        "progress was never visible while the fit ran"
+
+    [res] = api.request("GET", f"/swings/{s1['id']}/results", token).json()
+    data = res["data"]
+    assert res["kind"] == "fit" and res["job_id"] == fit["id"]
+    assert set(data["parameters"]) >= {"tau_smx", "tau_amx", "tau_wmx", "tau_a1", "t_w"}
+    assert set(data["uncertainties"]) <= set(data["parameters"])
+    assert data["impact_speed"] == pytest.approx(res["impact_speed"]) and 30 < res["impact_speed"] < 80
+    history = data["history"]
+    assert len(history["t"]) > 10 and len(history["head_speed"]) == len(history["t"])
+    assert len(history["tau_a"]) == len(history["t"])  # torque histories
+    assert len(data["fitted"]["t"]) == s1["n_samples"]  # the fit at the recording's times
+    assert api.request("GET", f"/jobs/{fit['id']}/result", token).json()["data"] == data
+
+    opt = api.job(token, s1["id"], kind="optimize", free="paper", time_budget=FIT_BUDGET)
+    assert opt["options"]["fit"]["job_id"] == fit["id"]
+    study = api.job(token, s1["id"], kind="study", study="sensitivity", time_budget=FIT_BUDGET)
+    opt_done, study_done = api.wait(token, opt["id"]), api.wait(token, study["id"])
+    assert opt_done["status"] == "succeeded", opt_done
+    assert study_done["status"] == "succeeded", study_done
+    o = api.request("GET", f"/jobs/{opt['id']}/result", token).json()["data"]
+    assert o["baseline_speed"] == pytest.approx(data["impact_speed"], rel=1e-3)
+    assert o["impact_speed"] >= o["baseline_speed"] - 1e-6
+    assert o["gain_percent"] == pytest.approx(100 * (o["impact_speed"] / o["baseline_speed"] - 1), abs=0.05)
+    assert len(o["history"]["t"]) == len(o["history"]["head_speed"]) > 10
+    st = api.request("GET", f"/jobs/{study['id']}/result", token).json()["data"]
+    assert st["kind"] == "sensitivity"
+
+    # A later session: the history shows how he changes over time.
+    s2 = api.upload_csv(token, g["id"], swing_csv("gw"), date="2024-09-01", club="driver", label="second")
+    assert api.wait(token, api.job(token, s2["id"], kind="fit", time_budget=FIT_BUDGET)["id"])["status"] == "succeeded"
+    sessions = api.request("GET", f"/golfers/{g['id']}/history", token).json()["sessions"]
+    assert [p["swing_id"] for p in sessions] == [s1["id"], s2["id"]]
+    assert [p["date"] for p in sessions] == ["2024-03-01", "2024-09-01"]
+    assert set(sessions[0]["strengths"]) == {"tau_smx", "tau_amx", "tau_wmx"}
+    assert sessions[0]["optimized_speed"] == pytest.approx(o["impact_speed"])
+    assert sessions[0]["gain_percent"] == pytest.approx(o["gain_percent"])
+    assert sessions[1]["optimized_speed"] is None
+    kinds = sorted(r["kind"] for r in api.request("GET", f"/golfers/{g['id']}/results", token).json())
+    assert kinds == ["fit", "fit", "optimize", "study"]
+    api.close()
+
+
+def test_worker_killed_mid_fit_the_job_still_finishes(backend_env, start_worker):
+    """SIGKILL the whole worker mid-fit.  Embedded: the replacement has the same node name and
+    re-queues the job as soon as it starts.  Redis: it has another name, and re-queues the job
+    once its heartbeat is stale (DOWNSWING_STALE_AFTER=6 s here)."""
+    api = Api(backend_env)
+    embedded = "DOWNSWING_REDIS_URL" not in api.env
+    victim = start_worker(api.env, name="w1")
+    token = api.coach()
+    s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
+    job = api.job(token, s["id"], kind="fit", time_budget=8.0)
+    _wait_running(api, token, job["id"])
+    victim.kill()
+    time.sleep(1.0)
+    stranded = api.request("GET", f"/jobs/{job['id']}", token).json()
+    assert stranded["status"] == "running" and stranded["finished_at"] is None  # nobody is on it
+
+    start_worker(api.env, name="w1" if embedded else "w2")
+    done = api.wait(token, job["id"], timeout=120)
+    assert done["status"] == "succeeded", done
+    assert done["attempts"] == 2
+    assert len(_results_of(api, job["id"])) == 1
+    api.close()
+
+
+def test_cancel_a_running_job(api, start_worker):
+    start_worker(api.env)
+    token = api.coach()
+    s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
+    job = api.job(token, s["id"], kind="fit", time_budget=120.0)
+    _wait_running(api, token, job["id"])
+    t0 = time.monotonic()
+    r = api.request("POST", f"/jobs/{job['id']}/cancel", token)
+    assert r.status_code == 200 and r.json()["status"] == "running"
+    done = api.wait(token, job["id"], timeout=30)
+    assert done["status"] == "cancelled", done
+    assert time.monotonic() - t0 < 15
+    assert _results_of(api, job["id"]) == []
+    # The worker is free again: the next job runs.
+    nxt = api.job(token, s["id"], kind="fit", time_budget=1.0)
+    assert api.wait(token, nxt["id"])["status"] == "succeeded"
+
+
+def test_a_duplicated_message_runs_the_job_once(api, start_worker):
+    token = api.coach()
+    s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
+    job = api.job(token, s["id"], kind="fit", time_budget=1.0)
+    send_job(api.client.app.state.celery, job["id"])  # a second delivery of the same job
+    start_worker(api.env)
+    done = api.wait(token, job["id"])
+    assert done["status"] == "succeeded" and done["attempts"] == 1
+    time.sleep(1.5)  # let the duplicate be consumed
+    assert len(_results_of(api, job["id"])) == 1
+    assert _db_job(api, job["id"]).attempts == 1
+
+
+def test_a_failing_job_records_why(api, start_worker):
+    start_worker(api.env)
+    token = api.coach()
+    s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
+    # An optimize job whose fit snapshot names a model sim does not have: sim raises.
+    with Session(get_engine(api.settings)) as session:
+        row = Job(swing_id=s["id"], golfer_id=s["golfer_id"], coach_id=1, kind="optimize",
+                  options={"fit": {"job_id": 0, "model": "four-arms", "parameters": {}}, "time_budget": 1.0})
+        session.add(row)
+        session.commit()
+        job_id = row.id
+    send_job(api.client.app.state.celery, job_id)
+    done = api.wait(token, job_id)
+    assert done["status"] == "failed"
+    assert "four-arms" in done["error"] and done["finished_at"]
+    assert _results_of(api, job_id) == []
+
+
+def test_jobs_queued_while_no_worker_ran_are_picked_up_at_start(api, start_worker):
+    token = api.coach()
+    s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
+    # A job row whose message was lost (never sent): the row is the source of truth.
+    with Session(get_engine(api.settings)) as session:
+        row = Job(swing_id=s["id"], golfer_id=s["golfer_id"], coach_id=1, kind="fit",
+                  options={"time_budget": 1.0},
+                  created_at=dt.datetime.now(dt.UTC) - dt.timedelta(seconds=30))
+        session.add(row)
+        session.commit()
+        job_id = row.id
+    start_worker(api.env)
+    assert api.wait(token, job_id)["status"] == "succeeded"
