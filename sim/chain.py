@@ -21,9 +21,15 @@ and the diagonal is the constant I_k + m_k|c_k|² + (Σ_{i>k} m_i)|L_k|².  Grav
 plane, along −z) gives Q_k = −g cos φ (R(θ_k) b_k)_y.  A joint torque τ_j acts on body j and
 reacts on body j−1.  Club-head drag −½ C_d ρ A |v| v acts at the face centre.
 
-Each swing's description is one row of a float64 array with the layout below; the functions
-here are compiled by numba and evaluate one swing, so that :mod:`sim.integrate` can run a batch
-of rows in parallel.
+Each swing's description is one row of a float64 array with the layout below.  The equations
+of motion are evaluated for LANES swings at once on a *lane block*: a flat array of quantities
+each stored for LANES swings side by side (structure of arrays), so that the compiler turns the
+loop over swings into SIMD instructions.  The block carries cos θ_k and sin θ_k as states
+(ċ = −s ω, ṡ = c ω) and the driving torques as inputs, so :func:`lane_accelerations` needs no
+trigonometric or exponential function, and every body count runs the 4-body code: missing
+outboard bodies are padded with a unit inertia that nothing couples to, which leaves their
+θ̈ exactly zero.  The per-row functions (:func:`face_point`, :func:`energy`, …) evaluate one
+swing for observation and checks.
 """
 
 from __future__ import annotations
@@ -55,9 +61,45 @@ C_BY = 36
 C_BZ = 40
 C_SIZE = 44
 
-# Scratch space of :func:`accelerations`.
-W_M, W_Q, W_TAU, W_COS, W_SIN = 0, 16, 20, 24, 28
-WORK = 32
+# Swings per lane block: two AVX-512 registers of float64 per quantity.
+LANES = 16
+
+# Rows of a lane block, each LANES floats.  Per-swing constants (see load_lane):
+L_DG = 0                     # diagonal of M
+L_P = L_DG + MAX_BODIES      # P_kl at 4 k + l
+L_X = L_P + 16               # X_kl at 4 k + l
+L_GY = L_X + 16              # g cos φ b_k, y and z
+L_GZ = L_GY + MAX_BODIES
+L_EY = L_GZ + MAX_BODIES     # body-frame lever toward the face (see _lever)
+L_EZ = L_EY + MAX_BODIES
+L_QLIM = L_EZ + MAX_BODIES   # per joint: stop, spring and torque-law coefficients
+L_CSTOP = L_QLIM + MAX_BODIES
+L_DSTOP = L_CSTOP + MAX_BODIES
+L_CSPR = L_DSTOP + MAX_BODIES
+L_DSPR = L_CSPR + MAX_BODIES
+L_QREST = L_DSPR + MAX_BODIES
+L_TC0 = L_QREST + MAX_BODIES
+L_TC1 = L_TC0 + MAX_BODIES
+L_TC2 = L_TC1 + MAX_BODIES
+L_TCAP = L_TC2 + MAX_BODIES
+L_TA = L_TCAP + MAX_BODIES
+L_TLAM = L_TA + MAX_BODIES
+L_TSW = L_TLAM + MAX_BODIES
+L_TS = L_TSW + MAX_BODIES
+L_TT2 = L_TS + MAX_BODIES
+L_KD = L_TT2 + MAX_BODIES    # ½ C_d ρ A
+L_YBALL = L_KD + 1
+# Inputs of lane_accelerations: the state θ, ω, cos θ, sin θ and the driving torques τ_j.
+L_TH = L_YBALL + 1
+L_OM = L_TH + MAX_BODIES
+L_C = L_OM + MAX_BODIES
+L_S = L_C + MAX_BODIES
+L_TAU = L_S + MAX_BODIES
+# Its output θ̈, and its scratch: M (upper triangle, then its Cholesky factor) and Q + H ω².
+L_AL = L_TAU + MAX_BODIES
+L_M = L_AL + MAX_BODIES
+L_Q = L_M + 16
+LANE_ROWS = L_Q + MAX_BODIES
 
 
 def empty_rows(n: int) -> np.ndarray:
@@ -93,7 +135,30 @@ def constants(row: np.ndarray, c: np.ndarray) -> None:
             c[C_X + 4 * k + l] = ly * bz - lz * by
 
 
-@njit(cache=True)
+@njit(inline="always")
+def _tanh(x: float) -> float:
+    """tanh x = (e − 1)/(e + 1), e = exp 2x, from multiplications only, so that it vectorises.
+
+    numba has no vector exp (its LLVM lacks SVML), so e = (exp r)^256 with r = 2x/256: Taylor
+    to degree 10 on |r| ≤ 0.16 (truncation < 4e-17), then eight squarings, which multiply the
+    rounding error by 256: |error| < 1e-13.  Beyond |x| = 20, tanh is ±1 in double precision.
+    """
+    r = min(max(x, -20.0), 20.0) * (2.0 / 256.0)
+    e = 1.0 + r * (1.0 + r * (1.0 / 2 + r * (1.0 / 6 + r * (1.0 / 24 + r * (1.0 / 120 + r * (
+        1.0 / 720 + r * (1.0 / 5040 + r * (1.0 / 40320 + r * (1.0 / 362880 + r / 3628800)))))))))
+    for _ in range(8):
+        e *= e
+    return (e - 1.0) / (e + 1.0)
+
+
+@njit(inline="always")
+def _torque_law(t, c0, c1, c2, cap, a, lam, t_sw, s, t2) -> float:
+    tau = min(max(c0 + t * (c1 + t * c2), -cap), cap)
+    tau += a * _tanh(lam * (t - t_sw)) + s * max(t - t2, 0.0)
+    return min(max(tau, -cap), cap)
+
+
+@njit(cache=True, error_model="numpy")
 def driving_torque(row: np.ndarray, j: int, t: float) -> float:
     """τ_j(t) = clip(clip(c0 + c1 t + c2 t², ±cap) + A tanh(λ(t − t_sw)) + s (t − t2)⁺, ±cap).
 
@@ -101,16 +166,15 @@ def driving_torque(row: np.ndarray, j: int, t: float) -> float:
     switch, and section 3's shoulder, arm and wrist torques with their late slopes.
     """
     o = J_BASE + JOINT * j
-    cap = row[o + J_CAP]
-    tau = row[o + J_C0] + t * (row[o + J_C1] + t * row[o + J_C2])
-    tau = min(max(tau, -cap), cap)
-    a = row[o + J_A]
-    if a != 0.0:
-        tau += a * math.tanh(row[o + J_LAM] * (t - row[o + J_TSW]))
-    s = row[o + J_S]
-    if s != 0.0 and t > row[o + J_T2]:
-        tau += s * (t - row[o + J_T2])
-    return min(max(tau, -cap), cap)
+    return _torque_law(t, row[o + J_C0], row[o + J_C1], row[o + J_C2], row[o + J_CAP],
+                       row[o + J_A], row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
+
+
+@njit(inline="always")
+def _stop(p: float, qd: float, c_stop: float, d_stop: float) -> float:
+    # A select, not a branch, in vector code: both sides are computed, and for a joint without
+    # a stop (p = −inf, C = 0) the unused side is NaN.
+    return max(0.0, c_stop * p - d_stop * qd) if p > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -122,10 +186,7 @@ def stop_torque(row: np.ndarray, j: int, q: float, qd: float) -> float:
     stop, which keeps finite-difference Jacobians with respect to the starting angles smooth.
     """
     o = J_BASE + JOINT * j
-    p = row[o + J_QLIM] - q
-    if p <= 0.0:
-        return 0.0
-    return max(0.0, row[o + J_CSTOP] * p - row[o + J_DSTOP] * qd)
+    return _stop(row[o + J_QLIM] - q, qd, row[o + J_CSTOP], row[o + J_DSTOP])
 
 
 @njit(cache=True)
@@ -173,85 +234,168 @@ def face_velocity(row: np.ndarray, th: np.ndarray, om: np.ndarray) -> tuple[floa
     return vy, vz
 
 
-@njit(cache=True)
-def accelerations(row: np.ndarray, c: np.ndarray, t: float, th: np.ndarray, om: np.ndarray,
-                  w: np.ndarray, alpha: np.ndarray) -> None:
-    """Angular accelerations θ̈ of the chain: solve M θ̈ = Q + H ω² by Cholesky (M is SPD).
+@njit(inline="always")
+def at(r: int, i: int) -> int:
+    """Index in a lane block of row r, lane i."""
+    return r * LANES + i
 
-    ``w`` holds WORK floats of scratch space, indexed directly rather than sliced: views
-    would be reference-counted on every call, which costs more than the dynamics.
+
+@njit(cache=True)
+def load_lane(row: np.ndarray, w: np.ndarray, i: int) -> None:
+    """Put swing ``row`` into lane i of block ``w``: its constants, and the state at rest at θ = 0.
+
+    Bodies past the row's count get a unit inertia, no coupling, no lever, no stop, spring or
+    torque: their θ̈ is exactly zero, so they stay at θ = 0 and change nothing.
     """
     nb = int(row[G_NB])
-    for k in range(nb):
-        w[W_COS + k] = math.cos(th[k])
-        w[W_SIN + k] = math.sin(th[k])
+    c = np.zeros(C_SIZE)
+    constants(row, c)
     ge = row[G_GE]
-    for k in range(nb):
-        w[W_M + 5 * k] = c[C_DG + k]
-        w[W_Q + k] = -ge * (w[W_COS + k] * c[C_BY + k] - w[W_SIN + k] * c[C_BZ + k])
-    for k in range(nb):
-        ck, sk = w[W_COS + k], w[W_SIN + k]
-        for l in range(k + 1, nb):
-            cl, sl = w[W_COS + l], w[W_SIN + l]
-            cd = cl * ck + sl * sk
-            sd = sl * ck - cl * sk
-            p = c[C_P + 4 * k + l]
-            x = c[C_X + 4 * k + l]
-            w[W_M + 4 * k + l] = p * cd - x * sd
-            h = x * cd + p * sd
-            w[W_Q + k] += om[l] * om[l] * h
-            w[W_Q + l] -= om[k] * om[k] * h
-    prev_th = 0.0
-    prev_om = 0.0
-    for j in range(nb):
-        q = th[j] - prev_th
-        qd = om[j] - prev_om
-        tau = driving_torque(row, j, t) + stop_torque(row, j, q, qd) + spring_torque(row, j, q, qd)
-        w[W_Q + j] += tau
-        if j > 0:
-            w[W_Q + j - 1] -= tau
-        prev_th = th[j]
-        prev_om = om[j]
-    kd = row[G_KD]
-    if kd != 0.0:
+    for k in range(MAX_BODIES):
+        real = k < nb
+        w[at(L_DG + k, i)] = c[C_DG + k] if real else 1.0
+        w[at(L_GY + k, i)] = ge * c[C_BY + k] if real else 0.0
+        w[at(L_GZ + k, i)] = ge * c[C_BZ + k] if real else 0.0
+        ey, ez = _lever(row, k, nb) if real else (0.0, 0.0)
+        w[at(L_EY + k, i)] = ey
+        w[at(L_EZ + k, i)] = ez
+        for l in range(MAX_BODIES):
+            w[at(L_P + 4 * k + l, i)] = c[C_P + 4 * k + l] if real and l < nb else 0.0
+            w[at(L_X + 4 * k + l, i)] = c[C_X + 4 * k + l] if real and l < nb else 0.0
+        o = J_BASE + JOINT * k
+        for lane_row, col in ((L_QLIM, J_QLIM), (L_CSTOP, J_CSTOP), (L_DSTOP, J_DSTOP),
+                              (L_CSPR, J_CSPR), (L_DSPR, J_DSPR), (L_QREST, J_QREST),
+                              (L_TC0, J_C0), (L_TC1, J_C1), (L_TC2, J_C2), (L_TCAP, J_CAP),
+                              (L_TA, J_A), (L_TLAM, J_LAM), (L_TSW, J_TSW), (L_TS, J_S),
+                              (L_TT2, J_T2)):
+            w[at(lane_row + k, i)] = row[o + col] if real else 0.0
+        if not real:
+            w[at(L_QLIM + k, i)] = -np.inf
+        w[at(L_TH + k, i)] = 0.0
+        w[at(L_OM + k, i)] = 0.0
+        w[at(L_C + k, i)] = 1.0
+        w[at(L_S + k, i)] = 0.0
+        w[at(L_TAU + k, i)] = 0.0
+    w[at(L_KD, i)] = row[G_KD]
+    w[at(L_YBALL, i)] = row[G_YBALL]
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def lane_driving_torques(w: np.ndarray, t: float) -> None:
+    """τ_j(t) of every lane into the L_TAU rows (the law of :func:`driving_torque`)."""
+    for j in range(MAX_BODIES):
+        for i in range(LANES):
+            w[at(L_TAU + j, i)] = _torque_law(
+                t, w[at(L_TC0 + j, i)], w[at(L_TC1 + j, i)], w[at(L_TC2 + j, i)],
+                w[at(L_TCAP + j, i)], w[at(L_TA + j, i)], w[at(L_TLAM + j, i)],
+                w[at(L_TSW + j, i)], w[at(L_TS + j, i)], w[at(L_TT2 + j, i)])
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def lane_accelerations(w: np.ndarray) -> None:
+    """θ̈ of every lane into the L_AL rows: solve M θ̈ = Q + H ω² by Cholesky (M is SPD).
+
+    The state is read from the L_TH, L_OM, L_C, L_S rows and the driving torques from L_TAU.
+    Every loop but the one over lanes has a constant trip count and unrolls, every row index
+    is then a constant, and the lane loop is one straight-line body that vectorises.
+    """
+    for i in range(LANES):
+        for k in range(MAX_BODIES):
+            w[at(L_M + 5 * k, i)] = w[at(L_DG + k, i)]
+            w[at(L_Q + k, i)] = -(w[at(L_C + k, i)] * w[at(L_GY + k, i)]
+                                   - w[at(L_S + k, i)] * w[at(L_GZ + k, i)])
+        for k in range(MAX_BODIES):
+            ck, sk = w[at(L_C + k, i)], w[at(L_S + k, i)]
+            for l in range(k + 1, MAX_BODIES):
+                cl, sl = w[at(L_C + l, i)], w[at(L_S + l, i)]
+                cd = cl * ck + sl * sk
+                sd = sl * ck - cl * sk
+                p = w[at(L_P + 4 * k + l, i)]
+                x = w[at(L_X + 4 * k + l, i)]
+                w[at(L_M + 4 * k + l, i)] = p * cd - x * sd
+                h = x * cd + p * sd
+                w[at(L_Q + k, i)] += w[at(L_OM + l, i)] * w[at(L_OM + l, i)] * h
+                w[at(L_Q + l, i)] -= w[at(L_OM + k, i)] * w[at(L_OM + k, i)] * h
+        prev_th = 0.0
+        prev_om = 0.0
+        for j in range(MAX_BODIES):
+            th_j, om_j = w[at(L_TH + j, i)], w[at(L_OM + j, i)]
+            q = th_j - prev_th
+            qd = om_j - prev_om
+            tau = (w[at(L_TAU + j, i)]
+                   + _stop(w[at(L_QLIM + j, i)] - q, qd, w[at(L_CSTOP + j, i)],
+                           w[at(L_DSTOP + j, i)])
+                   - w[at(L_CSPR + j, i)] * (q - w[at(L_QREST + j, i)])
+                   - w[at(L_DSPR + j, i)] * qd)
+            w[at(L_Q + j, i)] += tau
+            if j > 0:
+                w[at(L_Q + j - 1, i)] -= tau
+            prev_th = th_j
+            prev_om = om_j
+        # Club-head drag −k_d |v| v at the face, through each body's lever.
         vy = 0.0
         vz = 0.0
-        for k in range(nb):
-            ay, az = _lever(row, k, nb)
-            py = w[W_COS + k] * ay - w[W_SIN + k] * az
-            pz = w[W_SIN + k] * ay + w[W_COS + k] * az
-            vy -= om[k] * pz
-            vz += om[k] * py
-        speed = math.sqrt(vy * vy + vz * vz)
-        fy = -kd * speed * vy
-        fz = -kd * speed * vz
-        for k in range(nb):
-            ay, az = _lever(row, k, nb)
-            py = w[W_COS + k] * ay - w[W_SIN + k] * az
-            pz = w[W_SIN + k] * ay + w[W_COS + k] * az
-            w[W_Q + k] += -fy * pz + fz * py
-    # Cholesky on the upper triangle, in place: M = Uᵀ U.
+        for k in range(MAX_BODIES):
+            ck, sk, om = w[at(L_C + k, i)], w[at(L_S + k, i)], w[at(L_OM + k, i)]
+            ey, ez = w[at(L_EY + k, i)], w[at(L_EZ + k, i)]
+            vy -= om * (sk * ey + ck * ez)
+            vz += om * (ck * ey - sk * ez)
+        drag = w[at(L_KD, i)] * math.sqrt(vy * vy + vz * vz)
+        for k in range(MAX_BODIES):
+            ck, sk = w[at(L_C + k, i)], w[at(L_S + k, i)]
+            ey, ez = w[at(L_EY + k, i)], w[at(L_EZ + k, i)]
+            w[at(L_Q + k, i)] += drag * (vy * (sk * ey + ck * ez) - vz * (ck * ey - sk * ez))
+        # Cholesky on the upper triangle, in place: M = Uᵀ U; the diagonal holds 1/U_kk.
+        for k in range(MAX_BODIES):
+            d = w[at(L_M + 5 * k, i)]
+            for r in range(k):
+                d -= w[at(L_M + 4 * r + k, i)] * w[at(L_M + 4 * r + k, i)]
+            inv = 1.0 / math.sqrt(d)
+            w[at(L_M + 5 * k, i)] = inv
+            for l in range(k + 1, MAX_BODIES):
+                s = w[at(L_M + 4 * k + l, i)]
+                for r in range(k):
+                    s -= w[at(L_M + 4 * r + k, i)] * w[at(L_M + 4 * r + l, i)]
+                w[at(L_M + 4 * k + l, i)] = s * inv
+        for k in range(MAX_BODIES):
+            s = w[at(L_Q + k, i)]
+            for r in range(k):
+                s -= w[at(L_M + 4 * r + k, i)] * w[at(L_AL + r, i)]
+            w[at(L_AL + k, i)] = s * w[at(L_M + 5 * k, i)]
+        for k in range(MAX_BODIES - 1, -1, -1):
+            s = w[at(L_AL + k, i)]
+            for r in range(k + 1, MAX_BODIES):
+                s -= w[at(L_M + 4 * k + r, i)] * w[at(L_AL + r, i)]
+            w[at(L_AL + k, i)] = s * w[at(L_M + 5 * k, i)]
+
+
+def swing_block(row: np.ndarray) -> np.ndarray:
+    """A lane block with swing ``row`` in every lane, for :func:`accelerations`."""
+    w = np.zeros(LANE_ROWS * LANES)
+    row = np.ascontiguousarray(row, dtype=np.float64)
+    for i in range(LANES):
+        load_lane(row, w, i)
+    return w
+
+
+@njit(cache=True)
+def accelerations(w: np.ndarray, t: float, th: np.ndarray, om: np.ndarray,
+                  alpha: np.ndarray) -> None:
+    """θ̈ of one swing at (t, θ, ω) (one entry per body), for solvers that take one state at a time.
+
+    ``w`` is the swing's :func:`swing_block`; lane 0 is evaluated (the other lanes ride along
+    in the same vector instructions, at no extra cost).
+    """
+    nb = th.shape[0]
     for k in range(nb):
-        d = w[W_M + 5 * k]
-        for i in range(k):
-            d -= w[W_M + 4 * i + k] * w[W_M + 4 * i + k]
-        d = math.sqrt(d)
-        w[W_M + 5 * k] = d
-        for l in range(k + 1, nb):
-            s = w[W_M + 4 * k + l]
-            for i in range(k):
-                s -= w[W_M + 4 * i + k] * w[W_M + 4 * i + l]
-            w[W_M + 4 * k + l] = s / d
+        w[at(L_TH + k, 0)] = th[k]
+        w[at(L_OM + k, 0)] = om[k]
+        w[at(L_C + k, 0)] = math.cos(th[k])
+        w[at(L_S + k, 0)] = math.sin(th[k])
+    lane_driving_torques(w, t)
+    lane_accelerations(w)
     for k in range(nb):
-        s = w[W_Q + k]
-        for i in range(k):
-            s -= w[W_M + 4 * i + k] * alpha[i]
-        alpha[k] = s / w[W_M + 5 * k]
-    for k in range(nb - 1, -1, -1):
-        s = alpha[k]
-        for i in range(k + 1, nb):
-            s -= w[W_M + 4 * k + i] * alpha[i]
-        alpha[k] = s / w[W_M + 5 * k]
+        alpha[k] = w[at(L_AL + k, 0)]
 
 
 @njit(cache=True)

@@ -17,20 +17,39 @@ Contract of :func:`integrate_batch` (one solver, fixed-step classical Runge–Ku
   sample time, so every sample of a recording has a model state; it stops at ``t_max``
   (row global) or when the state stops being finite.
 
-Rows run in parallel over the machine's cores (numba ``prange``).
+Rows run in chunks of LANES swings, one lane block each (:mod:`sim.chain`): every stage of a
+step is one pass of SIMD code over the chunk, all swings of a chunk sharing the time grid, and
+a chunk steps until its last swing is done (the others' results are already final).  Chunks
+run in parallel over the machine's cores (numba ``prange``).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit, prange
 
 from sim.chain import (
-    C_SIZE, G_JREL, G_NB, G_Q0, G_TMAX, G_YBALL, J_BASE, J_QLIM, JOINT, MAX_BODIES, WORK,
-    accelerations, constants, face_point, face_velocity,
+    G_JREL, G_NB, G_Q0, G_TMAX, J_BASE, J_QLIM, JOINT, L_AL, L_C, L_EY, L_EZ, L_OM, L_S, L_TH,
+    L_YBALL, LANE_ROWS, LANES, MAX_BODIES, at, lane_accelerations, lane_driving_torques,
+    load_lane,
 )
+
+# Rows the integrator adds to a lane block: the state at the step's start (θ, ω, cos θ, sin θ,
+# θ̈), the RK4 sums of the stage derivatives, and what the events need at the step's end:
+# face y − y_ball, face speed, and 1 where the state is no longer finite.
+R_TH0 = LANE_ROWS
+R_OM0 = R_TH0 + MAX_BODIES
+R_C0 = R_OM0 + MAX_BODIES
+R_S0 = R_C0 + MAX_BODIES
+R_AL0 = R_S0 + MAX_BODIES
+R_KTH = R_AL0 + MAX_BODIES
+R_KOM = R_KTH + MAX_BODIES
+R_KC = R_KOM + MAX_BODIES
+R_KS = R_KC + MAX_BODIES
+R_Y = R_KS + MAX_BODIES
+R_V = R_Y + 1
+R_BAD = R_V + 1
+ROWS = R_BAD + 1
 
 # Summary columns.
 S_STATUS, S_T_IMPACT, S_V_IMPACT, S_V_MAX, S_T_VMAX, S_T_RELEASE, S_T_END, S_STEPS = range(8)
@@ -38,54 +57,182 @@ SUMMARY = 8
 STATUS_OK, STATUS_NO_IMPACT, STATUS_DIVERGED = 0, 1, 2
 
 
+_FAST = {"contract"}
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _save(w: np.ndarray) -> None:
+    """The state at the step's end (the kernel's rows) becomes the next step's start."""
+    for i in range(LANES):
+        for k in range(MAX_BODIES):
+            w[at(R_TH0 + k, i)] = w[at(L_TH + k, i)]
+            w[at(R_OM0 + k, i)] = w[at(L_OM + k, i)]
+            w[at(R_C0 + k, i)] = w[at(L_C + k, i)]
+            w[at(R_S0 + k, i)] = w[at(L_S + k, i)]
+            w[at(R_AL0 + k, i)] = w[at(L_AL + k, i)]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _stage(w: np.ndarray, hx: float, weight: float, first: bool) -> None:
+    """Add ``weight`` × the derivative at the stage state to the RK4 sums (start them if
+    ``first``) and move the stage state to y0 + hx × that derivative.
+
+    The derivative of (θ, ω, cos θ, sin θ) is (ω, θ̈, −sin θ ω, cos θ ω).
+    """
+    for i in range(LANES):
+        for k in range(MAX_BODIES):
+            om = w[at(L_OM + k, i)]
+            d_th = om
+            d_om = w[at(L_AL + k, i)]
+            d_c = -w[at(L_S + k, i)] * om
+            d_s = w[at(L_C + k, i)] * om
+            if first:
+                w[at(R_KTH + k, i)] = weight * d_th
+                w[at(R_KOM + k, i)] = weight * d_om
+                w[at(R_KC + k, i)] = weight * d_c
+                w[at(R_KS + k, i)] = weight * d_s
+            else:
+                w[at(R_KTH + k, i)] += weight * d_th
+                w[at(R_KOM + k, i)] += weight * d_om
+                w[at(R_KC + k, i)] += weight * d_c
+                w[at(R_KS + k, i)] += weight * d_s
+            w[at(L_TH + k, i)] = w[at(R_TH0 + k, i)] + hx * d_th
+            w[at(L_OM + k, i)] = w[at(R_OM0 + k, i)] + hx * d_om
+            w[at(L_C + k, i)] = w[at(R_C0 + k, i)] + hx * d_c
+            w[at(L_S + k, i)] = w[at(R_S0 + k, i)] + hx * d_s
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _finish_step(w: np.ndarray, h: float) -> None:
+    """y1 = y0 + h/6 (k1 + 2 k2 + 2 k3 + k4), k4 being the derivative at the stage state."""
+    for i in range(LANES):
+        for k in range(MAX_BODIES):
+            om = w[at(L_OM + k, i)]
+            d_c = -w[at(L_S + k, i)] * om
+            d_s = w[at(L_C + k, i)] * om
+            w[at(L_TH + k, i)] = w[at(R_TH0 + k, i)] + h / 6.0 * (w[at(R_KTH + k, i)] + om)
+            w[at(L_OM + k, i)] = w[at(R_OM0 + k, i)] + h / 6.0 * (
+                w[at(R_KOM + k, i)] + w[at(L_AL + k, i)])
+            w[at(L_C + k, i)] = w[at(R_C0 + k, i)] + h / 6.0 * (w[at(R_KC + k, i)] + d_c)
+            w[at(L_S + k, i)] = w[at(R_S0 + k, i)] + h / 6.0 * (w[at(R_KS + k, i)] + d_s)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _observe_ends(w: np.ndarray) -> None:
+    """Face y − y_ball, face speed and the not-finite flag of every lane at the step's end."""
+    for i in range(LANES):
+        y = -w[at(L_YBALL, i)]
+        vy = 0.0
+        vz = 0.0
+        bad = 0.0
+        for k in range(MAX_BODIES):
+            ck, sk, om = w[at(L_C + k, i)], w[at(L_S + k, i)], w[at(L_OM + k, i)]
+            ey, ez = w[at(L_EY + k, i)], w[at(L_EZ + k, i)]
+            py = ck * ey - sk * ez
+            pz = sk * ey + ck * ez
+            y += py
+            vy -= om * pz
+            vz += om * py
+            # Written so that NaN fails the comparisons too.
+            bad += 0.0 if abs(w[at(L_TH + k, i)]) < np.inf and abs(om) < 1e4 else 1.0
+        w[at(R_Y, i)] = y
+        w[at(R_V, i)] = np.sqrt(vy * vy + vz * vz)
+        w[at(R_BAD, i)] = bad
+
+
 @njit(cache=True)
-def _hermite(h: float, s: float, y0: float, d0: float, a0: float, y1: float, d1: float,
-             a1: float) -> tuple[float, float]:
-    """Quintic Hermite value and derivative at fraction s of a step of length h."""
+def _rk4(w: np.ndarray, t: float, h: float) -> None:
+    """One classical RK4 step of every lane from t, θ̈ at the start known; ends with θ̈ at t + h."""
+    _save(w)
+    _stage(w, 0.5 * h, 1.0, True)
+    lane_driving_torques(w, t + 0.5 * h)
+    lane_accelerations(w)
+    _stage(w, 0.5 * h, 2.0, False)
+    lane_accelerations(w)
+    _stage(w, h, 2.0, False)
+    lane_driving_torques(w, t + h)
+    lane_accelerations(w)
+    _finish_step(w, h)
+    lane_accelerations(w)
+    _observe_ends(w)
+
+
+@njit(cache=True)
+def _basis(h: float, s: float) -> tuple:
+    """Quintic Hermite weights at fraction s of a step of length h: the value's weights on
+    (y0, ẏ0, ÿ0, y1, ẏ1, ÿ1), then the derivative's."""
     s2 = s * s
     s3 = s2 * s
     s4 = s3 * s
     s5 = s4 * s
-    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
-    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
-    h20 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
-    h01 = 10 * s3 - 15 * s4 + 6 * s5
-    h11 = -4 * s3 + 7 * s4 - 3 * s5
-    h21 = 0.5 * s3 - s4 + 0.5 * s5
-    v = h00 * y0 + h * h10 * d0 + h * h * h20 * a0 + h01 * y1 + h * h11 * d1 + h * h * h21 * a1
-    g00 = -30 * s2 + 60 * s3 - 30 * s4
-    g10 = 1 - 18 * s2 + 32 * s3 - 15 * s4
-    g20 = s - 4.5 * s2 + 6 * s3 - 2.5 * s4
-    g01 = 30 * s2 - 60 * s3 + 30 * s4
-    g11 = -12 * s2 + 28 * s3 - 15 * s4
-    g21 = 1.5 * s2 - 4 * s3 + 2.5 * s4
-    dv = (g00 * y0 + g01 * y1) / h + g10 * d0 + h * g20 * a0 + g11 * d1 + h * g21 * a1
-    return v, dv
+    return (
+        1 - 10 * s3 + 15 * s4 - 6 * s5,
+        h * (s - 6 * s3 + 8 * s4 - 3 * s5),
+        h * h * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5),
+        10 * s3 - 15 * s4 + 6 * s5,
+        h * (-4 * s3 + 7 * s4 - 3 * s5),
+        h * h * (0.5 * s3 - s4 + 0.5 * s5),
+        (-30 * s2 + 60 * s3 - 30 * s4) / h,
+        1 - 18 * s2 + 32 * s3 - 15 * s4,
+        h * (s - 4.5 * s2 + 6 * s3 - 2.5 * s4),
+        (30 * s2 - 60 * s3 + 30 * s4) / h,
+        -12 * s2 + 28 * s3 - 15 * s4,
+        h * (1.5 * s2 - 4 * s3 + 2.5 * s4),
+    )
 
 
 @njit(cache=True)
-def _interpolate(nb: int, h: float, s: float, th0: np.ndarray, om0: np.ndarray,
-                 al0: np.ndarray, th1: np.ndarray, om1: np.ndarray, al1: np.ndarray,
-                 th: np.ndarray, om: np.ndarray) -> None:
+def _mix(b: tuple, o: int, y0: float, d0: float, a0: float, y1: float, d1: float,
+         a1: float) -> float:
+    return b[o] * y0 + b[o + 1] * d0 + b[o + 2] * a0 + b[o + 3] * y1 + b[o + 4] * d1 + b[o + 5] * a1
+
+
+@njit(cache=True)
+def _interpolate(w, i, nb, h, s, th, om, cs, sn) -> None:
+    """State of lane i at fraction s of the step: θ, ω, cos θ, sin θ from their quintic
+    Hermite interpolants (the cosines and sines with derivatives −s ω, −c ω² − s θ̈ and
+    c ω, −s ω² + c θ̈, so they stay the integrated ones at the step's ends)."""
+    b = _basis(h, s)
     for k in range(nb):
-        th[k], om[k] = _hermite(h, s, th0[k], om0[k], al0[k], th1[k], om1[k], al1[k])
+        th0, om0, al0 = w[at(R_TH0 + k, i)], w[at(R_OM0 + k, i)], w[at(R_AL0 + k, i)]
+        th1, om1, al1 = w[at(L_TH + k, i)], w[at(L_OM + k, i)], w[at(L_AL + k, i)]
+        c0, s0 = w[at(R_C0 + k, i)], w[at(R_S0 + k, i)]
+        c1, s1 = w[at(L_C + k, i)], w[at(L_S + k, i)]
+        th[k] = _mix(b, 0, th0, om0, al0, th1, om1, al1)
+        om[k] = _mix(b, 6, th0, om0, al0, th1, om1, al1)
+        cs[k] = _mix(b, 0, c0, -s0 * om0, -c0 * om0 * om0 - s0 * al0,
+                     c1, -s1 * om1, -c1 * om1 * om1 - s1 * al1)
+        sn[k] = _mix(b, 0, s0, c0 * om0, -s0 * om0 * om0 + c0 * al0,
+                     s1, c1 * om1, -s1 * om1 * om1 + c1 * al1)
 
 
 @njit(cache=True)
-def _face_y(row, nb, h, s, th0, om0, al0, th1, om1, al1, th, om) -> float:
-    _interpolate(nb, h, s, th0, om0, al0, th1, om1, al1, th, om)
-    return face_point(row, th)[0] - row[G_YBALL]
+def _face(w, i, nb, cs, sn, om) -> tuple[float, float]:
+    """Face y − y_ball and face speed of lane i for the given state."""
+    y = -w[at(L_YBALL, i)]
+    vy = 0.0
+    vz = 0.0
+    for k in range(nb):
+        ey, ez = w[at(L_EY + k, i)], w[at(L_EZ + k, i)]
+        py = cs[k] * ey - sn[k] * ez
+        pz = sn[k] * ey + cs[k] * ez
+        y += py
+        vy -= om[k] * pz
+        vz += om[k] * py
+    return y, np.sqrt(vy * vy + vz * vz)
 
 
 @njit(cache=True)
-def _penetration(row, j, nb, h, s, th0, om0, al0, th1, om1, al1, th, om) -> float:
-    _interpolate(nb, h, s, th0, om0, al0, th1, om1, al1, th, om)
-    q = th[j] - (th[j - 1] if j > 0 else 0.0)
-    return row[J_BASE + JOINT * j + J_QLIM] - q
+def _event(kind, row, w, i, j, nb, h, s, th, om, cs, sn) -> float:
+    """Event function at fraction s: face y − y_ball (kind 0) or joint j's stop penetration."""
+    _interpolate(w, i, nb, h, s, th, om, cs, sn)
+    if kind == 0:
+        return _face(w, i, nb, cs, sn, om)[0]
+    return row[J_BASE + JOINT * j + J_QLIM] - (th[j] - th[j - 1])
 
 
 @njit(cache=True)
-def _root(kind, row, j, nb, h, g0, g1, th0, om0, al0, th1, om1, al1, th, om) -> float:
+def _root(kind, row, w, i, j, nb, h, g0, g1, th, om, cs, sn) -> float:
     """Fraction s in [0, 1] of the step where the event function crosses zero (Illinois)."""
     a, b = 0.0, 1.0
     fa, fb = g0, g1
@@ -93,10 +240,7 @@ def _root(kind, row, j, nb, h, g0, g1, th0, om0, al0, th1, om1, al1, th, om) -> 
     s = 1.0
     for _ in range(60):
         s = (a * fb - b * fa) / (fb - fa)
-        if kind == 0:
-            f = _face_y(row, nb, h, s, th0, om0, al0, th1, om1, al1, th, om)
-        else:
-            f = _penetration(row, j, nb, h, s, th0, om0, al0, th1, om1, al1, th, om)
+        f = _event(kind, row, w, i, j, nb, h, s, th, om, cs, sn)
         if abs(f) < 1e-13 or (b - a) < 1e-14:
             break
         if (f > 0) == (fb > 0):
@@ -113,169 +257,167 @@ def _root(kind, row, j, nb, h, g0, g1, th0, om0, al0, th1, om1, al1, th, om) -> 
 
 
 @njit(cache=True)
-def _step(row, c, t, h, th, om, al, k_th, k_om, y_th, y_om, work, out_th, out_om, out_al):
-    """One classical RK4 step from (θ, ω) with α = f(t) known; returns the new state and α."""
-    nb = int(row[G_NB])
-    # Stage 1 is α, θ̇ = ω.
-    for k in range(nb):
-        y_th[k] = th[k] + 0.5 * h * om[k]
-        y_om[k] = om[k] + 0.5 * h * al[k]
-        out_th[k] = om[k]
-        out_om[k] = al[k]
-    accelerations(row, c, t + 0.5 * h, y_th, y_om, work, k_om)
-    for k in range(nb):
-        k_th[k] = y_om[k]
-        out_th[k] += 2.0 * k_th[k]
-        out_om[k] += 2.0 * k_om[k]
-        y_th[k] = th[k] + 0.5 * h * k_th[k]
-        y_om[k] = om[k] + 0.5 * h * k_om[k]
-    accelerations(row, c, t + 0.5 * h, y_th, y_om, work, k_om)
-    for k in range(nb):
-        k_th[k] = y_om[k]
-        out_th[k] += 2.0 * k_th[k]
-        out_om[k] += 2.0 * k_om[k]
-        y_th[k] = th[k] + h * k_th[k]
-        y_om[k] = om[k] + h * k_om[k]
-    accelerations(row, c, t + h, y_th, y_om, work, k_om)
-    for k in range(nb):
-        out_th[k] = th[k] + h / 6.0 * (out_th[k] + y_om[k])
-        out_om[k] = om[k] + h / 6.0 * (out_om[k] + k_om[k])
-    accelerations(row, c, t + h, out_th, out_om, work, out_al)
+def _start(w, i, row) -> None:
+    """Lane i at rest at the swing's starting angles."""
+    acc = 0.0
+    for k in range(int(row[G_NB])):
+        acc += row[G_Q0 + k]
+        w[at(L_TH + k, i)] = acc
+        w[at(L_C + k, i)] = np.cos(acc)
+        w[at(L_S + k, i)] = np.sin(acc)
 
 
 @njit(cache=True)
-def _speed(row, th, om) -> float:
-    vy, vz = face_velocity(row, th, om)
-    return math.sqrt(vy * vy + vz * vz)
+def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samples):
+    """Swings ``first`` … ``first + count − 1`` (count ≤ LANES) in one lane block.
 
-
-@njit(cache=True)
-def _swing(row, h, t_samples, t_post, summary, impact_state, samples):
-    nb = int(row[G_NB])
-    jrel = int(row[G_JREL])
-    t_max = row[G_TMAX]
-    c = np.zeros(C_SIZE)
-    constants(row, c)
-    work = np.empty(WORK)
-    th0 = np.empty(MAX_BODIES)
-    om0 = np.zeros(MAX_BODIES)
-    al0 = np.empty(MAX_BODIES)
-    th1 = np.empty(MAX_BODIES)
-    om1 = np.empty(MAX_BODIES)
-    al1 = np.empty(MAX_BODIES)
+    Lanes past ``count`` hold copies of the last swing, so that every lane computes finite
+    numbers; their results are dropped.
+    """
+    w = np.zeros(ROWS * LANES)
     th = np.empty(MAX_BODIES)
     om = np.empty(MAX_BODIES)
-    k_th = np.empty(MAX_BODIES)
-    k_om = np.empty(MAX_BODIES)
-    y_th = np.empty(MAX_BODIES)
-    y_om = np.empty(MAX_BODIES)
-    acc = 0.0
-    for k in range(nb):
-        acc += row[G_Q0 + k]
-        th0[k] = acc
-    accelerations(row, c, 0.0, th0, om0, work, al0)
-
+    cs = np.empty(MAX_BODIES)
+    sn = np.empty(MAX_BODIES)
+    active = np.zeros(LANES, dtype=np.bool_)
+    loaded = np.zeros(LANES, dtype=np.bool_)
+    released = np.zeros(LANES, dtype=np.bool_)
+    next_sample = np.zeros(LANES, dtype=np.int64)
+    steps = np.zeros(LANES, dtype=np.int64)
+    t_impact = np.full(LANES, np.inf)
+    y_prev = np.empty(LANES)
+    pen_prev = np.zeros(LANES)
+    v_prev = np.zeros(LANES)
+    best_v = np.zeros(LANES)
+    best_t = np.zeros(LANES)
+    v_before = np.full(LANES, -1.0)
+    v_after = np.full(LANES, -1.0)
     n_samples = t_samples.shape[0]
     t_last_sample = t_samples[n_samples - 1] if n_samples > 0 else 0.0
-    next_sample = 0
-    while next_sample < n_samples and t_samples[next_sample] <= 0.0:
-        for k in range(nb):
-            samples[next_sample, k] = th0[k]
-            samples[next_sample, nb + k] = om0[k]
-        next_sample += 1
 
-    summary[S_STATUS] = STATUS_NO_IMPACT
-    summary[S_T_IMPACT] = np.nan
-    summary[S_V_IMPACT] = np.nan
-    summary[S_T_RELEASE] = np.nan
-    t_impact = np.inf
-    y_prev = face_point(row, th0)[0] - row[G_YBALL]
-    pen_prev = 0.0
-    loaded = False
-    released = False
-    v_prev = 0.0
-    best_v = 0.0
-    best_t = 0.0
-    v_before = -1.0
-    v_after = -1.0
-    t = 0.0
-    steps = 0
-    while t < t_max - 1e-12 and (t < t_impact + t_post or t < t_last_sample):
-        _step(row, c, t, h, th0, om0, al0, k_th, k_om, y_th, y_om, work, th1, om1, al1)
-        steps += 1
-        t1 = t + h
-        finite = True
-        for k in range(nb):
-            if not (math.isfinite(th1[k]) and math.isfinite(om1[k]) and abs(om1[k]) < 1e4):
-                finite = False
-        if not finite:
-            summary[S_STATUS] = STATUS_DIVERGED
-            break
-        if not released and jrel > 0:
-            q = th1[jrel] - th1[jrel - 1]
-            pen = row[J_BASE + JOINT * jrel + J_QLIM] - q
-            if pen > 0.0:
-                loaded = True
-            elif loaded:
-                s = _root(1, row, jrel, nb, h, pen_prev, pen, th0, om0, al0, th1, om1, al1, th, om)
-                summary[S_T_RELEASE] = t + s * h
-                released = True
-            pen_prev = pen
-        y1 = face_point(row, th1)[0] - row[G_YBALL]
-        if t_impact == np.inf:
-            v1 = _speed(row, th1, om1)
-            if y_prev < 0.0 and y1 >= 0.0:
-                s = _root(0, row, 0, nb, h, y_prev, y1, th0, om0, al0, th1, om1, al1, th, om)
-                t_impact = t + s * h
-                summary[S_STATUS] = STATUS_OK
-                summary[S_T_IMPACT] = t_impact
-                summary[S_V_IMPACT] = _speed(row, th, om)
-                for k in range(nb):
-                    impact_state[k] = th[k]
-                    impact_state[nb + k] = om[k]
-                if summary[S_V_IMPACT] >= best_v:
-                    best_v = summary[S_V_IMPACT]
-                    best_t = t_impact
-            elif v1 > best_v:
-                best_v = v1
-                best_t = t1
-                v_before = v_prev
-                v_after = -1.0
-            elif v_after < 0.0:
-                v_after = v1
-            v_prev = v1
-        y_prev = y1
-        while next_sample < n_samples and t_samples[next_sample] <= t1 + 1e-12:
-            s = (t_samples[next_sample] - t) / h
-            _interpolate(nb, h, s, th0, om0, al0, th1, om1, al1, th, om)
+    for i in range(LANES):
+        r = first + min(i, count - 1)
+        load_lane(rows[r], w, i)
+        _start(w, i, rows[r])
+    lane_driving_torques(w, 0.0)
+    lane_accelerations(w)
+    _observe_ends(w)
+    for i in range(count):
+        out = summary[first + i]
+        out[S_STATUS] = STATUS_NO_IMPACT
+        out[S_T_IMPACT] = np.nan
+        out[S_V_IMPACT] = np.nan
+        out[S_T_RELEASE] = np.nan
+        y_prev[i] = w[at(R_Y, i)]
+        nb = int(rows[first + i, G_NB])
+        while next_sample[i] < n_samples and t_samples[next_sample[i]] <= 0.0:
             for k in range(nb):
-                samples[next_sample, k] = th[k]
-                samples[next_sample, nb + k] = om[k]
-            next_sample += 1
-        for k in range(nb):
-            th0[k] = th1[k]
-            om0[k] = om1[k]
-            al0[k] = al1[k]
+                samples[first + i, next_sample[i], k] = w[at(L_TH + k, i)]
+                samples[first + i, next_sample[i], nb + k] = 0.0
+            next_sample[i] += 1
+        active[i] = True
+        if not _goes_on(rows[first + i], 0.0, np.inf, t_post, t_last_sample):
+            _finish(out, 0.0, 0, h, best_v[i], best_t[i], v_before[i], v_after[i],
+                    t_impact[i], loaded[i], released[i])
+            active[i] = False
+
+    t = 0.0
+    while active.any():
+        _rk4(w, t, h)
+        t1 = t + h
+        for i in range(count):
+            if not active[i]:
+                continue
+            r = first + i
+            row = rows[r]
+            out = summary[r]
+            nb = int(row[G_NB])
+            steps[i] += 1
+            if w[at(R_BAD, i)] != 0.0:
+                out[S_STATUS] = STATUS_DIVERGED
+                _finish(out, t, steps[i], h, best_v[i], best_t[i], v_before[i], v_after[i],
+                        t_impact[i], loaded[i], released[i])
+                active[i] = False
+                continue
+            jrel = int(row[G_JREL])
+            if not released[i] and jrel > 0:
+                pen = row[J_BASE + JOINT * jrel + J_QLIM] - (
+                    w[at(L_TH + jrel, i)] - w[at(L_TH + jrel - 1, i)])
+                if pen > 0.0:
+                    loaded[i] = True
+                elif loaded[i]:
+                    s = _root(1, row, w, i, jrel, nb, h, pen_prev[i], pen, th, om, cs, sn)
+                    out[S_T_RELEASE] = t + s * h
+                    released[i] = True
+                pen_prev[i] = pen
+            y1 = w[at(R_Y, i)]
+            if t_impact[i] == np.inf:
+                v1 = w[at(R_V, i)]
+                if y_prev[i] < 0.0 and y1 >= 0.0:
+                    s = _root(0, row, w, i, 0, nb, h, y_prev[i], y1, th, om, cs, sn)
+                    t_impact[i] = t + s * h
+                    v_imp = _face(w, i, nb, cs, sn, om)[1]
+                    out[S_STATUS] = STATUS_OK
+                    out[S_T_IMPACT] = t_impact[i]
+                    out[S_V_IMPACT] = v_imp
+                    for k in range(nb):
+                        impact_state[r, k] = th[k]
+                        impact_state[r, nb + k] = om[k]
+                    if v_imp >= best_v[i]:
+                        best_v[i] = v_imp
+                        best_t[i] = t_impact[i]
+                elif v1 > best_v[i]:
+                    best_v[i] = v1
+                    best_t[i] = t1
+                    v_before[i] = v_prev[i]
+                    v_after[i] = -1.0
+                elif v_after[i] < 0.0:
+                    v_after[i] = v1
+                v_prev[i] = v1
+            y_prev[i] = y1
+            while next_sample[i] < n_samples and t_samples[next_sample[i]] <= t1 + 1e-12:
+                _interpolate(w, i, nb, h, (t_samples[next_sample[i]] - t) / h, th, om, cs, sn)
+                for k in range(nb):
+                    samples[r, next_sample[i], k] = th[k]
+                    samples[r, next_sample[i], nb + k] = om[k]
+                next_sample[i] += 1
+            if not _goes_on(row, t1, t_impact[i], t_post, t_last_sample):
+                _finish(out, t1, steps[i], h, best_v[i], best_t[i], v_before[i], v_after[i],
+                        t_impact[i], loaded[i], released[i])
+                active[i] = False
         t = t1
-    summary[S_T_END] = t
-    summary[S_STEPS] = steps
-    summary[S_V_MAX] = best_v
-    summary[S_T_VMAX] = best_t
+
+
+@njit(cache=True)
+def _goes_on(row, t, t_impact, t_post, t_last_sample) -> bool:
+    """Whether a swing takes another step from t."""
+    return t < row[G_TMAX] - 1e-12 and (t < t_impact + t_post or t < t_last_sample)
+
+
+@njit(cache=True)
+def _finish(out, t, steps, h, best_v, best_t, v_before, v_after, t_impact, loaded, released):
+    out[S_T_END] = t
+    out[S_STEPS] = steps
+    out[S_V_MAX] = best_v
+    out[S_T_VMAX] = best_t
     if best_t < t_impact and v_before >= 0.0 and v_after >= 0.0:
         # The step-end maximum is within a step of the true one; the parabola through it and
         # its neighbours puts the peak within O(h³).
         curv = v_before - 2.0 * best_v + v_after
         if curv < 0.0:
-            summary[S_T_VMAX] = best_t + 0.5 * h * (v_before - v_after) / curv
-            summary[S_V_MAX] = best_v - (v_before - v_after) ** 2 / (8.0 * curv)
+            out[S_T_VMAX] = best_t + 0.5 * h * (v_before - v_after) / curv
+            out[S_V_MAX] = best_v - (v_before - v_after) ** 2 / (8.0 * curv)
     if not released and not loaded:
-        summary[S_T_RELEASE] = 0.0
+        out[S_T_RELEASE] = 0.0
 
 
 @njit(parallel=True, cache=True)
 def _batch(rows, h, t_samples, t_post, summary, impact_state, samples):
-    for i in prange(rows.shape[0]):
-        _swing(rows[i], h, t_samples, t_post, summary[i], impact_state[i], samples[i])
+    n = rows.shape[0]
+    for c in prange((n + LANES - 1) // LANES):
+        first = c * LANES
+        _chunk(rows, first, min(LANES, n - first), h, t_samples, t_post, summary, impact_state,
+               samples)
 
 
 def integrate_batch(

@@ -1,8 +1,9 @@
 """A tight reference solution of one swing through ``scipy.integrate.solve_ivp``.
 
-Same equations as the batch integrator (the compiled :func:`sim.chain.accelerations`), a
-different solver: adaptive DOP853 with a terminal impact event.  The state is augmented with
-the work of the driving torques and the energy dissipated, for the energy-balance check.
+Same equations as the batch integrator (the compiled :func:`sim.chain.accelerations`: one swing
+through the batch's lane kernel), a different solver: adaptive DOP853 with a terminal impact
+event.  The state is augmented with the work of the driving torques and the energy dissipated,
+for the energy-balance check.
 """
 
 from __future__ import annotations
@@ -12,7 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from sim.chain import C_SIZE, G_NB, G_Q0, G_TMAX, G_YBALL, WORK, accelerations, constants, energy, face_point, face_velocity, powers
+from sim.chain import (
+    C_SIZE, G_NB, G_Q0, G_TMAX, G_YBALL, accelerations, constants, energy, face_point, face_velocity,
+    powers, swing_block,
+)
 
 
 @dataclass(frozen=True)
@@ -35,12 +39,12 @@ def reference_swing(row: np.ndarray, method: str = "DOP853", rtol: float = 1e-10
     nb = int(row[G_NB])
     c = np.zeros(C_SIZE)
     constants(row, c)
-    work = np.empty(WORK)
-    alpha = np.zeros(4)
+    block = swing_block(row)
+    alpha = np.zeros(nb)
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         th, om = y[:nb], y[nb:2 * nb]
-        accelerations(row, c, t, th, om, work, alpha)
+        accelerations(block, t, th, om, alpha)
         p_drive, p_loss = powers(row, t, th, om)
         return np.concatenate([om, alpha[:nb], [p_drive, p_loss]])
 
