@@ -29,8 +29,14 @@ def _engine_for(url: str) -> Engine:
             # Take transaction control from pysqlite so that "begin" below is the only BEGIN.
             dbapi_conn.isolation_level = None
             cur = dbapi_conn.cursor()
-            cur.execute("PRAGMA journal_mode=WAL")
             cur.execute("PRAGMA busy_timeout=30000")
+            # WAL is a property of the file, set once; switching needs an exclusive lock that
+            # does not wait for busy writers, so connections that find it set leave it alone.
+            if cur.execute("PRAGMA journal_mode").fetchone()[0].lower() != "wal":
+                cur.execute("PRAGMA journal_mode=WAL")
+            # With WAL, NORMAL still never corrupts the file; a power cut may lose the last
+            # commits.  FULL would fsync every commit and cost ~10x in upload throughput.
+            cur.execute("PRAGMA synchronous=NORMAL")
             cur.execute("PRAGMA foreign_keys=ON")
             cur.close()
 

@@ -47,6 +47,9 @@ def current_coach(session: SessionDep, credentials: Credentials) -> Coach:
     if credentials is None:
         raise _unauthorized("missing Authorization: Bearer <token> header")
     coach = session.exec(select(Coach).where(Coach.token_hash == hash_token(credentials.credentials))).first()
+    # End the read transaction now: on SQLite every transaction holds the write lock (see
+    # app.db), and the route may next await a request body with this session idle.
+    session.commit()
     if coach is None:
         raise _unauthorized("unknown token")
     return coach

@@ -8,7 +8,8 @@ from typing import Any
 
 from fastapi import APIRouter, HTTPException, Query, Request, status
 from pydantic import ValidationError
-from sqlmodel import col, select
+from sqlmodel import Session, col, select
+from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 from starlette.formparsers import MultiPartException
 
@@ -17,7 +18,7 @@ from app.api.deps import CeleryDep, CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import from_pydantic, invalid, owned
 from app.api.present import result_public, swing_detail
 from app.jobs import send_job
-from app.models import Golfer, Job, JobStatus, Result, Swing
+from app.models import Coach, Golfer, Job, JobStatus, Result, Swing
 from app.schemas import JobCreate, JobPublic, ResultPublic, SwingDetail, SwingJSON, SwingMeta, SwingPublic
 
 router = APIRouter(tags=["swings"])
@@ -99,8 +100,15 @@ async def _parse_upload(request: Request) -> tuple[Any, SwingMeta, str]:
              response_model=SwingPublic, openapi_extra=_UPLOAD_DOC,
              summary="Upload a recording (CSV file or JSON body) with date, club and label")
 async def upload(golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep) -> Swing:
-    golfer = owned(session, Golfer, golfer_id, coach)
+    # Read and validate the body before touching the database, and do the database work off
+    # the event loop: a transaction must never stay open across an await.
     recording, meta, source = await _parse_upload(request)
+    return await run_in_threadpool(_store_swing, session, coach, golfer_id, recording, meta, source)
+
+
+def _store_swing(session: Session, coach: Coach, golfer_id: int, recording: Any, meta: SwingMeta,
+                 source: str) -> Swing:
+    golfer = owned(session, Golfer, golfer_id, coach)
     samples = {"t": recording.t, "wrist": recording.wrist, "club": recording.club}
     if recording.shoulder is not None:
         samples["shoulder"] = recording.shoulder
