@@ -223,16 +223,17 @@ def _face(w, i, nb, cs, sn, om) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _event(kind, row, w, i, j, nb, h, s, th, om, cs, sn) -> float:
-    """Event function at fraction s: face y − y_ball (kind 0) or joint j's stop penetration."""
+def _event(kind, q_lim, w, i, j, nb, h, s, th, om, cs, sn) -> float:
+    """Event function at fraction s: face y − y_ball (kind 0) or the penetration of joint j
+    into its stop at q_lim."""
     _interpolate(w, i, nb, h, s, th, om, cs, sn)
     if kind == 0:
         return _face(w, i, nb, cs, sn, om)[0]
-    return row[J_BASE + JOINT * j + J_QLIM] - (th[j] - th[j - 1])
+    return q_lim - (th[j] - th[j - 1])
 
 
 @njit(cache=True)
-def _root(kind, row, w, i, j, nb, h, g0, g1, th, om, cs, sn) -> float:
+def _root(kind, q_lim, w, i, j, nb, h, g0, g1, th, om, cs, sn) -> float:
     """Fraction s in [0, 1] of the step where the event function crosses zero (Illinois)."""
     a, b = 0.0, 1.0
     fa, fb = g0, g1
@@ -240,7 +241,7 @@ def _root(kind, row, w, i, j, nb, h, g0, g1, th, om, cs, sn) -> float:
     s = 1.0
     for _ in range(60):
         s = (a * fb - b * fa) / (fb - fa)
-        f = _event(kind, row, w, i, j, nb, h, s, th, om, cs, sn)
+        f = _event(kind, q_lim, w, i, j, nb, h, s, th, om, cs, sn)
         if abs(f) < 1e-13 or (b - a) < 1e-14:
             break
         if (f > 0) == (fb > 0):
@@ -272,13 +273,19 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
     """Swings ``first`` … ``first + count − 1`` (count ≤ LANES) in one lane block.
 
     Lanes past ``count`` hold copies of the last swing, so that every lane computes finite
-    numbers; their results are dropped.
+    numbers; their results are dropped.  The per-step bookkeeping indexes the batch's arrays
+    directly: a row view would update the shared arrays' reference counts, which the threads
+    would then contend for.
     """
     w = np.zeros(ROWS * LANES)
     th = np.empty(MAX_BODIES)
     om = np.empty(MAX_BODIES)
     cs = np.empty(MAX_BODIES)
     sn = np.empty(MAX_BODIES)
+    nb = np.empty(LANES, dtype=np.int64)
+    jrel = np.empty(LANES, dtype=np.int64)
+    q_rel = np.empty(LANES)
+    t_max = np.empty(LANES)
     active = np.zeros(LANES, dtype=np.bool_)
     loaded = np.zeros(LANES, dtype=np.bool_)
     released = np.zeros(LANES, dtype=np.bool_)
@@ -299,27 +306,29 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
         r = first + min(i, count - 1)
         load_lane(rows[r], w, i)
         _start(w, i, rows[r])
+        nb[i] = int(rows[r, G_NB])
+        jrel[i] = int(rows[r, G_JREL])
+        q_rel[i] = rows[r, J_BASE + JOINT * jrel[i] + J_QLIM]
+        t_max[i] = rows[r, G_TMAX]
     lane_driving_torques(w, 0.0)
     lane_accelerations(w)
     _observe_ends(w)
     for i in range(count):
-        out = summary[first + i]
-        out[S_STATUS] = STATUS_NO_IMPACT
-        out[S_T_IMPACT] = np.nan
-        out[S_V_IMPACT] = np.nan
-        out[S_T_RELEASE] = np.nan
+        r = first + i
+        summary[r, S_STATUS] = STATUS_NO_IMPACT
+        summary[r, S_T_IMPACT] = np.nan
+        summary[r, S_V_IMPACT] = np.nan
+        summary[r, S_T_RELEASE] = np.nan
         y_prev[i] = w[at(R_Y, i)]
-        nb = int(rows[first + i, G_NB])
         while next_sample[i] < n_samples and t_samples[next_sample[i]] <= 0.0:
-            for k in range(nb):
-                samples[first + i, next_sample[i], k] = w[at(L_TH + k, i)]
-                samples[first + i, next_sample[i], nb + k] = 0.0
+            for k in range(nb[i]):
+                samples[r, next_sample[i], k] = w[at(L_TH + k, i)]
+                samples[r, next_sample[i], nb[i] + k] = 0.0
             next_sample[i] += 1
-        active[i] = True
-        if not _goes_on(rows[first + i], 0.0, np.inf, t_post, t_last_sample):
-            _finish(out, 0.0, 0, h, best_v[i], best_t[i], v_before[i], v_after[i],
+        active[i] = _goes_on(t_max[i], 0.0, np.inf, t_post, t_last_sample)
+        if not active[i]:
+            _finish(summary, r, 0.0, 0, h, best_v[i], best_t[i], v_before[i], v_after[i],
                     t_impact[i], loaded[i], released[i])
-            active[i] = False
 
     t = 0.0
     while active.any():
@@ -329,40 +338,36 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
             if not active[i]:
                 continue
             r = first + i
-            row = rows[r]
-            out = summary[r]
-            nb = int(row[G_NB])
             steps[i] += 1
             if w[at(R_BAD, i)] != 0.0:
-                out[S_STATUS] = STATUS_DIVERGED
-                _finish(out, t, steps[i], h, best_v[i], best_t[i], v_before[i], v_after[i],
-                        t_impact[i], loaded[i], released[i])
+                summary[r, S_STATUS] = STATUS_DIVERGED
+                _finish(summary, r, t, steps[i], h, best_v[i], best_t[i], v_before[i],
+                        v_after[i], t_impact[i], loaded[i], released[i])
                 active[i] = False
                 continue
-            jrel = int(row[G_JREL])
-            if not released[i] and jrel > 0:
-                pen = row[J_BASE + JOINT * jrel + J_QLIM] - (
-                    w[at(L_TH + jrel, i)] - w[at(L_TH + jrel - 1, i)])
+            j = jrel[i]
+            if not released[i] and j > 0:
+                pen = q_rel[i] - (w[at(L_TH + j, i)] - w[at(L_TH + j - 1, i)])
                 if pen > 0.0:
                     loaded[i] = True
                 elif loaded[i]:
-                    s = _root(1, row, w, i, jrel, nb, h, pen_prev[i], pen, th, om, cs, sn)
-                    out[S_T_RELEASE] = t + s * h
+                    s = _root(1, q_rel[i], w, i, j, nb[i], h, pen_prev[i], pen, th, om, cs, sn)
+                    summary[r, S_T_RELEASE] = t + s * h
                     released[i] = True
                 pen_prev[i] = pen
             y1 = w[at(R_Y, i)]
             if t_impact[i] == np.inf:
                 v1 = w[at(R_V, i)]
                 if y_prev[i] < 0.0 and y1 >= 0.0:
-                    s = _root(0, row, w, i, 0, nb, h, y_prev[i], y1, th, om, cs, sn)
+                    s = _root(0, 0.0, w, i, 0, nb[i], h, y_prev[i], y1, th, om, cs, sn)
                     t_impact[i] = t + s * h
-                    v_imp = _face(w, i, nb, cs, sn, om)[1]
-                    out[S_STATUS] = STATUS_OK
-                    out[S_T_IMPACT] = t_impact[i]
-                    out[S_V_IMPACT] = v_imp
-                    for k in range(nb):
+                    v_imp = _face(w, i, nb[i], cs, sn, om)[1]
+                    summary[r, S_STATUS] = STATUS_OK
+                    summary[r, S_T_IMPACT] = t_impact[i]
+                    summary[r, S_V_IMPACT] = v_imp
+                    for k in range(nb[i]):
                         impact_state[r, k] = th[k]
-                        impact_state[r, nb + k] = om[k]
+                        impact_state[r, nb[i] + k] = om[k]
                     if v_imp >= best_v[i]:
                         best_v[i] = v_imp
                         best_t[i] = t_impact[i]
@@ -376,39 +381,41 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
                 v_prev[i] = v1
             y_prev[i] = y1
             while next_sample[i] < n_samples and t_samples[next_sample[i]] <= t1 + 1e-12:
-                _interpolate(w, i, nb, h, (t_samples[next_sample[i]] - t) / h, th, om, cs, sn)
-                for k in range(nb):
+                _interpolate(w, i, nb[i], h, (t_samples[next_sample[i]] - t) / h, th, om, cs, sn)
+                for k in range(nb[i]):
                     samples[r, next_sample[i], k] = th[k]
-                    samples[r, next_sample[i], nb + k] = om[k]
+                    samples[r, next_sample[i], nb[i] + k] = om[k]
                 next_sample[i] += 1
-            if not _goes_on(row, t1, t_impact[i], t_post, t_last_sample):
-                _finish(out, t1, steps[i], h, best_v[i], best_t[i], v_before[i], v_after[i],
-                        t_impact[i], loaded[i], released[i])
+            if not _goes_on(t_max[i], t1, t_impact[i], t_post, t_last_sample):
+                _finish(summary, r, t1, steps[i], h, best_v[i], best_t[i], v_before[i],
+                        v_after[i], t_impact[i], loaded[i], released[i])
                 active[i] = False
         t = t1
 
 
 @njit(cache=True)
-def _goes_on(row, t, t_impact, t_post, t_last_sample) -> bool:
+def _goes_on(t_max, t, t_impact, t_post, t_last_sample) -> bool:
     """Whether a swing takes another step from t."""
-    return t < row[G_TMAX] - 1e-12 and (t < t_impact + t_post or t < t_last_sample)
+    return t < t_max - 1e-12 and (t < t_impact + t_post or t < t_last_sample)
 
 
 @njit(cache=True)
-def _finish(out, t, steps, h, best_v, best_t, v_before, v_after, t_impact, loaded, released):
-    out[S_T_END] = t
-    out[S_STEPS] = steps
-    out[S_V_MAX] = best_v
-    out[S_T_VMAX] = best_t
+def _finish(summary, r, t, steps, h, best_v, best_t, v_before, v_after, t_impact, loaded,
+            released):
+    """Summary of swing r, ended at t: end time, steps, peak speed, default release time."""
+    summary[r, S_T_END] = t
+    summary[r, S_STEPS] = steps
+    summary[r, S_V_MAX] = best_v
+    summary[r, S_T_VMAX] = best_t
     if best_t < t_impact and v_before >= 0.0 and v_after >= 0.0:
         # The step-end maximum is within a step of the true one; the parabola through it and
         # its neighbours puts the peak within O(h³).
         curv = v_before - 2.0 * best_v + v_after
         if curv < 0.0:
-            out[S_T_VMAX] = best_t + 0.5 * h * (v_before - v_after) / curv
-            out[S_V_MAX] = best_v - (v_before - v_after) ** 2 / (8.0 * curv)
+            summary[r, S_T_VMAX] = best_t + 0.5 * h * (v_before - v_after) / curv
+            summary[r, S_V_MAX] = best_v - (v_before - v_after) ** 2 / (8.0 * curv)
     if not released and not loaded:
-        out[S_T_RELEASE] = 0.0
+        summary[r, S_T_RELEASE] = 0.0
 
 
 @njit(parallel=True, cache=True)
