@@ -19,12 +19,13 @@ from app.viewer_scene import SEGMENTS, Motion, SwingScene
 # lower shaft.  Lines are drawn unlit, so these exact colours reach the screen (tests count them).
 PALETTES: dict[str, tuple[tuple[int, int, int], ...]] = {
     "fitted": ((230, 120, 20), (30, 80, 230), (20, 170, 60), (200, 20, 200)),
-    "near-optimal": ((150, 90, 40), (90, 160, 255), (120, 220, 120), (255, 120, 255)),
+    # Dark tones: far from the fitted swing's, the pale plane and the bright speed trace.
+    "near-optimal": ((120, 60, 0), (0, 0, 120), (0, 100, 0), (110, 0, 110)),
 }
 HEAD_COLOUR = (220, 20, 20)
 RECORDED_COLOUR = (10, 10, 10)
 PLANE_COLOUR = (120, 170, 230)
-SEGMENT_THICKNESS = {"shoulders": 0.05, "arms": 0.04, "grip": 0.025, "shaft": 0.02}
+SEGMENT_THICKNESS = {"shoulders": 0.05, "arms": 0.045, "grip": 0.035, "shaft": 0.025}
 SPEEDS = {"1x (real time)": 1.0, "0.25x": 0.25, "0.1x": 0.1, "0.05x": 0.05, "0.02x": 0.02}
 DEFAULT_SPEED = "0.1x"
 PLOT_MIN_INTERVAL = 0.08  # s between uPlot cursor updates while playing: the plots are heavier
@@ -68,7 +69,7 @@ class _MotionNodes:
             client.scene.add_icosphere(f"{root}/joint{k}", radius=0.025, color=(60, 60, 60), position=motion.points[0, k])
             for k in range(1, 4)
         ]
-        self.head = client.scene.add_icosphere(f"{root}/head", radius=0.045, color=HEAD_COLOUR, position=motion.points[0, 4])
+        self.head = client.scene.add_icosphere(f"{root}/head", radius=0.06, color=HEAD_COLOUR, position=motion.points[0, 4])
         head = motion.points[:, 4]
         colours = speed_colours(motion.head_speed)
         self.trace = client.scene.add_line_segments(
@@ -236,9 +237,12 @@ class SwingView:
         lo, hi = self.scene.extent()
         centre = (lo + hi) / 2
         size = float(np.max(hi - lo))
-        # Face-on, from the ball's side, a little above: the view a coach films from.
+        # Square on to the swing plane from the ball's side (along its normal, nudged toward the
+        # target so the chain is not seen edge-on): the whole arc is visible at true shape.
+        phi = self.scene.phi
+        direction = np.array([0.25, np.cos(phi), np.sin(phi)])
         self.client.camera.up_direction = (0.0, 0.0, 1.0)
-        self.client.camera.position = centre + np.array([0.3 * size, 1.6 * size, 0.35 * size])
+        self.client.camera.position = centre + 1.25 * size * direction / np.linalg.norm(direction)
         self.client.camera.look_at = centre
 
     def _apply_layout(self) -> None:
@@ -284,4 +288,4 @@ class SwingView:
 
     def head_position(self, index: int = 0) -> np.ndarray:
         """Where motion ``index``'s club head is drawn now (lab, without the layout offset)."""
-        return np.asarray(self.nodes[index].head.position)
+        return np.array(self.nodes[index].head.position, dtype=float)  # a copy: viser updates its array in place

@@ -1,0 +1,134 @@
+"""The dashboard in headless Chromium, against a live service whose fits ran in a real worker."""
+
+from __future__ import annotations
+
+import httpx
+from sqlmodel import Session
+
+from app.db import get_engine
+from app.models import Job, JobStatus, Swing
+from tests.browser.conftest import recording_csv, wait_for
+
+
+def test_login_is_required_and_the_cookie_is_httponly(service):
+    with httpx.Client(base_url=service.base, follow_redirects=False) as c:
+        r = c.get("/dashboard/")
+        assert r.status_code == 303 and r.headers["location"].startswith("/dashboard/login")
+        bad = c.post("/dashboard/login", data={"token": "ds_wrong", "next": "/dashboard/"})
+        assert bad.status_code == 401 and "does not belong to any coach" in bad.text
+        good = c.post("/dashboard/login", data={"token": service.token, "next": "https://evil.example/"})
+        assert good.status_code == 303 and good.headers["location"] == "/dashboard/"  # no open redirect
+        cookie = good.headers["set-cookie"].lower()
+        assert "httponly" in cookie and "samesite=lax" in cookie
+        # The JSON progress endpoint answers 401, not a login page, without a session.
+        assert httpx.get(f"{service.base}/dashboard/jobs/1.json").status_code == 401
+
+
+def test_golfers_page_shows_latest_speed_and_gain(logged_in, service, artifacts):
+    page = logged_in
+    row = page.locator(f"tr[data-golfer='{service.golfer_id}']")
+    assert f"{service.fit['impact_speed']:.1f} m/s" in row.locator(".speed").inner_text()
+    assert f"{service.optimize['gain_percent']:+.1f} %" in row.locator(".gain").inner_text()
+    page.screenshot(path=str(artifacts / "dashboard-golfers.png"), full_page=True)
+
+
+def test_golfer_page_draws_the_strength_and_speed_trend(logged_in, service, artifacts):
+    page = logged_in
+    page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
+    strengths = page.locator("svg#trend-strengths")
+    names = strengths.locator("path.series").evaluate_all("ps => ps.map(p => p.dataset.series)")
+    assert names == ["τ_smx shoulders", "τ_amx arms", "τ_wmx wrists"]
+    assert page.locator("svg#trend-speed path.series").count() == 2
+    cells = page.locator(f"tr[data-swing='{service.swing_id}'] td.num").all_inner_texts()
+    assert f"{service.fit['parameters']['tau_smx']:.1f}" in cells
+    page.screenshot(path=str(artifacts / "dashboard-golfer.png"), full_page=True)
+
+
+def test_swing_page_charts_the_stored_fit_and_near_optimal_swing(logged_in, service, artifacts):
+    page = logged_in
+    page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
+    assert page.locator("#impact-speed").inner_text() == f"{service.fit['impact_speed']:.2f} m/s"
+    assert page.locator("#optimal-speed").inner_text() == f"{service.optimize['impact_speed']:.2f} m/s"
+    # Every recorded sample is a marker; the fitted wrist and head are lines.
+    n = len(service.fit["fitted"]["t"])
+    assert page.locator("svg#positions g[data-series='recorded club head'] circle").count() == n
+    assert page.locator("svg#positions path[data-series='fitted club head']").count() == 1
+    for key in ("tau_s", "tau_a", "tau_w"):
+        series = page.locator(f"svg#torque-{key} path.series").evaluate_all("ps => ps.map(p => p.dataset.series)")
+        assert series == ["fit", "near-optimal"], key
+    assert page.locator("svg#speed path.series").count() == 4
+    # The parameter table: one row per identified parameter, flagged ones marked.
+    for name in service.fit["uncertainties"]:
+        assert page.locator(f"#parameters tr[data-param='{name}']").count() == 1
+    for name in service.fit["poorly_identified"]:
+        assert page.locator(f"#parameters tr[data-param='{name}'] .flag").count() == 1
+    page.screenshot(path=str(artifacts / "dashboard-swing.png"), full_page=True)
+
+
+def test_job_progress_updates_live(logged_in, service):
+    page = logged_in
+    # A job row as the worker writes it while running (the worker's own progress path is
+    # exercised by the service fixture; here we drive the numbers to watch the page follow).
+    with Session(get_engine(service.settings)) as s:
+        swing = s.get(Swing, service.swing_id)
+        job = Job(swing_id=swing.id, golfer_id=swing.golfer_id, coach_id=swing.coach_id, kind="fit",
+                  status=JobStatus.running, progress=0.25, message="stage 1")
+        s.add(job)
+        s.commit()
+        s.refresh(job)
+        page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
+        row = page.locator(f"tr.job[data-job='{job.id}']")
+        assert row.locator("progress").get_attribute("value") == "0.25"
+        job.progress, job.message = 0.75, "stage 2 of 2"
+        s.add(job)
+        s.commit()
+        row.locator(".message", has_text="stage 2 of 2").wait_for(timeout=10_000)
+        assert row.locator(".pct").inner_text() == "75 %"
+        job.status = JobStatus.failed
+        job.error = "stopped by the test"
+        s.add(job)
+        s.commit()
+        # A finished job reloads the page, which renders it from the server as failed.
+        page.locator(f"tr.job[data-job='{job.id}'][data-status='failed']").wait_for(timeout=10_000)
+        s.delete(job)
+        s.commit()
+
+
+def test_upload_form_stores_a_swing_and_rejects_a_bad_file(logged_in, service, gmh, tmp_path):
+    page = logged_in
+    page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
+    good = tmp_path / "swing.csv"
+    good.write_text(recording_csv(gmh[2]))
+    page.set_input_files("#file", str(good))
+    page.fill("#label", "uploaded in the browser")
+    page.click("#upload button[type=submit]")
+    page.wait_for_url("**/dashboard/swings/*")
+    assert "uploaded in the browser" in page.locator("h1").inner_text()
+
+    page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,wrist_y,wrist_z,club_y,club_z\n0,0.1,0.2,0.3,0.4\n0.01,abc,0.2,0.3,0.4\n")
+    page.set_input_files("#file", str(bad))
+    with page.expect_response(lambda r: r.request.method == "POST") as response:
+        page.click("#upload button[type=submit]")
+    assert response.value.status == 422
+    error = page.locator(".error").inner_text()
+    assert "Upload rejected" in error and "wrist_y" in error
+
+
+def test_3d_link_opens_this_swing_and_only_for_its_coach(logged_in, service, artifacts):
+    page = logged_in
+    page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
+    with page.context.expect_page() as opened:
+        page.click("#view-3d")
+    viewer_page = opened.value
+    viewer = wait_for(lambda: getattr(service.app.state, "viewer", None), what="the viewer to start")
+    view = wait_for(lambda: viewer.views(), what="the 3-D view to connect")[-1]
+    assert view.scene.title.startswith("G. M. Hunt")
+    assert [m.label for m in view.scene.motions] == ["fitted", "near-optimal"]
+    viewer_page.get_by_text("torques and speeds").first.wait_for(timeout=20_000)
+    viewer_page.screenshot(path=str(artifacts / "viewer-from-dashboard.png"))
+    viewer_page.close()
+    # Another coach's swing is not found for this coach, so no viewer link is issued.
+    r = page.request.get(f"{service.base}/dashboard/swings/{service.other_swing_id}/view", max_redirects=0)
+    assert r.status == 404
