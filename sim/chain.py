@@ -95,7 +95,7 @@ L_OM = L_TH + MAX_BODIES
 L_C = L_OM + MAX_BODIES
 L_S = L_C + MAX_BODIES
 L_TAU = L_S + MAX_BODIES
-# Its output θ̈, and its scratch: M (upper triangle, then its Cholesky factor) and Q + H ω².
+# Its output θ̈, and its scratch: M (upper triangle, then its LDLᵀ factors) and Q + H ω².
 L_AL = L_TAU + MAX_BODIES
 L_M = L_AL + MAX_BODIES
 L_Q = L_M + 16
@@ -293,7 +293,7 @@ def lane_driving_torques(w: np.ndarray, t: float) -> None:
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def lane_accelerations(w: np.ndarray) -> None:
-    """θ̈ of every lane into the L_AL rows: solve M θ̈ = Q + H ω² by Cholesky (M is SPD).
+    """θ̈ of every lane into the L_AL rows: solve M θ̈ = Q + H ω² by LDLᵀ (M is SPD).
 
     The state is read from the L_TH, L_OM, L_C, L_S rows and the driving torques from L_TAU.
     Every loop but the one over lanes has a constant trip count and unrolls, every row index
@@ -345,28 +345,26 @@ def lane_accelerations(w: np.ndarray) -> None:
             ck, sk = w[at(L_C + k, i)], w[at(L_S + k, i)]
             ey, ez = w[at(L_EY + k, i)], w[at(L_EZ + k, i)]
             w[at(L_Q + k, i)] += drag * (vy * (sk * ey + ck * ez) - vz * (ck * ey - sk * ez))
-        # Cholesky on the upper triangle, in place: M = Uᵀ U; the diagonal holds 1/U_kk.
+        # M = Uᵀ D U, U unit upper triangular, in place on the upper triangle: T = D U above
+        # the diagonal and 1/D_k on it.  One division per body and no square root (the vector
+        # unit's slowest operations).
         for k in range(MAX_BODIES):
-            d = w[at(L_M + 5 * k, i)]
-            for r in range(k):
-                d -= w[at(L_M + 4 * r + k, i)] * w[at(L_M + 4 * r + k, i)]
-            inv = 1.0 / math.sqrt(d)
-            w[at(L_M + 5 * k, i)] = inv
-            for l in range(k + 1, MAX_BODIES):
-                s = w[at(L_M + 4 * k + l, i)]
+            for l in range(k, MAX_BODIES):
+                a = w[at(L_M + 4 * k + l, i)]
                 for r in range(k):
-                    s -= w[at(L_M + 4 * r + k, i)] * w[at(L_M + 4 * r + l, i)]
-                w[at(L_M + 4 * k + l, i)] = s * inv
+                    a -= w[at(L_M + 4 * r + k, i)] * w[at(L_M + 5 * r, i)] * w[at(L_M + 4 * r + l, i)]
+                w[at(L_M + 4 * k + l, i)] = 1.0 / a if l == k else a
+        # Uᵀ y = Q with 1/D_k y_k in L_AL, then U θ̈ = D⁻¹ y.
         for k in range(MAX_BODIES):
-            s = w[at(L_Q + k, i)]
+            y = w[at(L_Q + k, i)]
             for r in range(k):
-                s -= w[at(L_M + 4 * r + k, i)] * w[at(L_AL + r, i)]
-            w[at(L_AL + k, i)] = s * w[at(L_M + 5 * k, i)]
+                y -= w[at(L_M + 4 * r + k, i)] * w[at(L_AL + r, i)]
+            w[at(L_AL + k, i)] = y * w[at(L_M + 5 * k, i)]
         for k in range(MAX_BODIES - 1, -1, -1):
-            s = w[at(L_AL + k, i)]
+            s = 0.0
             for r in range(k + 1, MAX_BODIES):
-                s -= w[at(L_M + 4 * k + r, i)] * w[at(L_AL + r, i)]
-            w[at(L_AL + k, i)] = s * w[at(L_M + 5 * k, i)]
+                s += w[at(L_M + 4 * k + r, i)] * w[at(L_AL + r, i)]
+            w[at(L_AL + k, i)] -= s * w[at(L_M + 5 * k, i)]
 
 
 def swing_block(row: np.ndarray) -> np.ndarray:
