@@ -212,6 +212,7 @@ def service(gmh, tmp_path_factory) -> Iterator[Service]:
 
 @pytest.fixture
 def logged_in(page, service):
+    page.context.clear_cookies()  # the browser profile is shared: start every test logged out
     page.goto(service.base + "/dashboard/")
     page.fill("#token", service.token)
     page.click("form[action='/dashboard/login'] button[type=submit]")
