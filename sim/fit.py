@@ -32,7 +32,7 @@ from sim.presets import SECTION_2B_TORQUES, TABLE_1, TABLE_3, TABLE_3_COMMON, VE
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.recording import Recording, RecordingError
 from sim.simulate import history_to_json, simulate, simulate_batch
-from sim.trials import BudgetExpired, Evaluator, Space
+from sim.trials import BudgetExpired, Evaluator, Space, monotone
 
 #: (lower, upper, typical size) of each free parameter, SI.  Bounds are physical: torques a
 #: human can produce with margin, times within a downswing, lengths of arms and drivers.
@@ -330,7 +330,7 @@ def fit(
     m = get_model(model)
     if m.name not in FREE:
         raise ParameterError(f"model {m.name!r} cannot be fitted (known: {', '.join(FREE)})")
-    tracker = Tracker(progress, cancel, time_budget)
+    tracker = Tracker(monotone(progress), cancel, time_budget)
     base = {**default_start(m.name, recording), **(start or {})}
     table = m.table(base, 1)  # validates, fills defaults
     held = {k: float(v[0]) for k, v in table.items() if k not in m.limits or k in base}

@@ -34,7 +34,7 @@ from scipy.optimize import differential_evolution
 from sim.models import ParameterError, get_model
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.simulate import history_to_json, simulate
-from sim.trials import BudgetExpired, Evaluator
+from sim.trials import BudgetExpired, Evaluator, monotone
 
 FREE: dict[str, dict[str, tuple[str, ...]]] = {
     "paper": {"shoulder-arm-club": ("tau_a1", "t_w"), "arm-club": ("tau_a1", "t_w"),
@@ -150,9 +150,11 @@ def optimize(
     cancel: CancelCheck | None = None,
     time_budget: float | None = None,
     seed: int = 0,
+    shoulder_bound: float | None = None,
 ) -> OptimizeResult:
     """Maximise the impact speed of ``model`` over the ``free`` control set, the rest of
-    ``params`` held (docs/sim-api.md).  On budget expiry the best so far, ``stopped_early``."""
+    ``params`` held (docs/sim-api.md).  ``shoulder_bound``: the shoulder angle at impact to hold
+    (rad; default the given swing's own).  On budget expiry the best so far, ``stopped_early``."""
     t0 = time.monotonic()
     m = get_model(model)
     if free not in FREE:
@@ -162,11 +164,13 @@ def optimize(
     names = FREE[free][m.name]
     table = m.table(params, 1)
     held = {k: float(v[0]) for k, v in table.items() if k not in m.limits or k in params}
-    tracker = Tracker(progress, cancel, time_budget)
+    tracker = Tracker(monotone(progress), cancel, time_budget)
     baseline = simulate(m, held, sample=HISTORY_SAMPLE)
     if not baseline.reached_ball:
         raise ParameterError("the given swing never reaches the ball: nothing to improve on")
-    bound = baseline.impact_angles["theta_shoulders"] if "shoulders" in m.bodies else None
+    bound = None
+    if "shoulders" in m.bodies:
+        bound = baseline.impact_angles["theta_shoulders"] if shoulder_bound is None else shoulder_bound
     ev = Evaluator(m, held, tracker, stop_gap=False)
     cost = SpeedCost(ev, names, bound)
     lo, hi = _bounds(names, held)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.models import Model, get_model
-from sim.progress import Tracker
+from sim.progress import Progress, ProgressCallback, Tracker
 from sim.simulate import BatchResult, simulate_batch
 
 #: The stops start a hair open.  The chain sums relative starting angles into absolute ones and
@@ -23,6 +23,20 @@ from sim.simulate import BatchResult, simulate_batch
 #: became noise (NOTES.md).  A 1e-9 rad gap is far above rounding and far below anything a
 #: recording could show (the first RK4 stage that can close it moves the joint ~1e-4 rad).
 STOP_GAP = 1e-9
+
+
+def monotone(progress: ProgressCallback | None) -> ProgressCallback | None:
+    """``progress`` seeing a fraction that never goes back: stages estimate their own shares, and
+    a restart or a sub-search must not make a progress bar jump backwards."""
+    if progress is None:
+        return None
+    done = [0.0]
+
+    def report(p: Progress) -> None:
+        done[0] = max(done[0], p.fraction)
+        progress(Progress(done[0], p.best_cost, p.message))
+
+    return report
 
 
 class BudgetExpired(Exception):
