@@ -18,6 +18,7 @@ from typing import Any, Optional
 import numpy as np
 import typer
 
+from sim.cli_coach import register as register_coaching_commands
 from sim.models import ParameterError, get_model
 from sim.presets import PRESETS, preset
 from sim.recording import RecordingError
@@ -256,6 +257,9 @@ def sweep(
             typer.echo(f"  best: {values}")
 
     emit(payload, as_json, human)
+
+
+register_coaching_commands(app)
 
 
 def main() -> None:
