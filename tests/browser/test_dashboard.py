@@ -67,31 +67,41 @@ def test_swing_page_charts_the_stored_fit_and_near_optimal_swing(logged_in, serv
 
 def test_job_progress_updates_live(logged_in, service):
     page = logged_in
-    # A job row as the worker writes it while running (the worker's own progress path is
-    # exercised by the service fixture; here we drive the numbers to watch the page follow).
-    with Session(get_engine(service.settings)) as s:
-        swing = s.get(Swing, service.swing_id)
-        job = Job(swing_id=swing.id, golfer_id=swing.golfer_id, coach_id=swing.coach_id, kind="fit",
-                  status=JobStatus.running, progress=0.25, message="stage 1")
-        s.add(job)
-        s.commit()
-        s.refresh(job)
+    engine = get_engine(service.settings)
+
+    def write(job_id: int | None = None, **values) -> int:
+        # One short transaction per change, as the worker writes: SQLite transactions here take
+        # the write lock at BEGIN, so a session held open would stall the page's own requests.
+        with Session(engine) as s:
+            if job_id is None:
+                swing = s.get(Swing, service.swing_id)
+                job = Job(swing_id=swing.id, golfer_id=swing.golfer_id, coach_id=swing.coach_id, kind="fit")
+            else:
+                job = s.get(Job, job_id)
+            for key, value in values.items():
+                setattr(job, key, value)
+            s.add(job)
+            s.commit()
+            return job.id
+
+    # A job row as the worker writes it while running (the worker's own progress reports are
+    # exercised by the service fixture's jobs; here we drive the numbers to watch the page).
+    job_id = write(status=JobStatus.running, progress=0.25, message="stage 1")
+    try:
         page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
-        row = page.locator(f"tr.job[data-job='{job.id}']")
+        row = page.locator(f"tr.job[data-job='{job_id}']")
         assert row.locator("progress").get_attribute("value") == "0.25"
-        job.progress, job.message = 0.75, "stage 2 of 2"
-        s.add(job)
-        s.commit()
+        write(job_id, progress=0.75, message="stage 2 of 2")
         row.locator(".message", has_text="stage 2 of 2").wait_for(timeout=10_000)
         assert row.locator(".pct").inner_text() == "75 %"
-        job.status = JobStatus.failed
-        job.error = "stopped by the test"
-        s.add(job)
-        s.commit()
+        write(job_id, status=JobStatus.failed, error="stopped by the test")
         # A finished job reloads the page, which renders it from the server as failed.
-        page.locator(f"tr.job[data-job='{job.id}'][data-status='failed']").wait_for(timeout=10_000)
-        s.delete(job)
-        s.commit()
+        page.locator(f"tr.job[data-job='{job_id}'][data-status='failed']").wait_for(timeout=10_000)
+        assert "stopped by the test" in page.locator(f"tr.job[data-job='{job_id}'] .message").inner_text()
+    finally:
+        with Session(engine) as s:
+            s.delete(s.get(Job, job_id))
+            s.commit()
 
 
 def test_upload_form_stores_a_swing_and_rejects_a_bad_file(logged_in, service, gmh, tmp_path):
