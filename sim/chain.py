@@ -61,8 +61,8 @@ C_BY = 36
 C_BZ = 40
 C_SIZE = 44
 
-# Swings per lane block: two AVX-512 registers of float64 per quantity.
-LANES = 16
+# Swings per lane block: one AVX-512 register of float64 per quantity.
+LANES = 8
 
 # Rows of a lane block, each LANES floats.  Per-swing constants (see load_lane):
 L_DG = 0                     # diagonal of M
@@ -152,9 +152,12 @@ def _tanh(x: float) -> float:
 
 
 @njit(inline="always")
-def _torque_law(t, c0, c1, c2, cap, a, lam, t_sw, s, t2) -> float:
+def _torque_law(t, c0, c1, c2, cap, switched, a, lam, t_sw, s, t2) -> float:
+    """The law of :func:`driving_torque`; without the tanh term unless ``switched``."""
     tau = min(max(c0 + t * (c1 + t * c2), -cap), cap)
-    tau += a * _tanh(lam * (t - t_sw)) + s * max(t - t2, 0.0)
+    if switched:
+        tau += a * _tanh(lam * (t - t_sw))
+    tau += s * max(t - t2, 0.0)
     return min(max(tau, -cap), cap)
 
 
@@ -166,8 +169,9 @@ def driving_torque(row: np.ndarray, j: int, t: float) -> float:
     switch, and section 3's shoulder, arm and wrist torques with their late slopes.
     """
     o = J_BASE + JOINT * j
-    return _torque_law(t, row[o + J_C0], row[o + J_C1], row[o + J_C2], row[o + J_CAP],
-                       row[o + J_A], row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
+    a = row[o + J_A]
+    return _torque_law(t, row[o + J_C0], row[o + J_C1], row[o + J_C2], row[o + J_CAP], a != 0.0,
+                       a, row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
 
 
 @njit(inline="always")
@@ -282,12 +286,18 @@ def load_lane(row: np.ndarray, w: np.ndarray, i: int) -> None:
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def lane_driving_torques(w: np.ndarray, t: float) -> None:
-    """τ_j(t) of every lane into the L_TAU rows (the law of :func:`driving_torque`)."""
+    """τ_j(t) of every lane into the L_TAU rows (the law of :func:`driving_torque`).
+
+    The tanh term is most of the cost, so a joint whose lanes all have A = 0 goes without it.
+    """
     for j in range(MAX_BODIES):
+        switched = False
+        for i in range(LANES):
+            switched |= w[at(L_TA + j, i)] != 0.0
         for i in range(LANES):
             w[at(L_TAU + j, i)] = _torque_law(
                 t, w[at(L_TC0 + j, i)], w[at(L_TC1 + j, i)], w[at(L_TC2 + j, i)],
-                w[at(L_TCAP + j, i)], w[at(L_TA + j, i)], w[at(L_TLAM + j, i)],
+                w[at(L_TCAP + j, i)], switched, w[at(L_TA + j, i)], w[at(L_TLAM + j, i)],
                 w[at(L_TSW + j, i)], w[at(L_TS + j, i)], w[at(L_TT2 + j, i)])
 
 
