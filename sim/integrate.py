@@ -446,5 +446,10 @@ def integrate_batch(
     summary = np.full((n, SUMMARY), np.nan)
     impact_state = np.full((n, 2 * MAX_BODIES), np.nan)
     samples = np.full((n, ts.shape[0], 2 * MAX_BODIES), np.nan)
-    _batch(rows, float(h), ts, float(t_post), summary, impact_state, samples)
+    if 0 < n <= LANES:
+        # One block needs no threads; waking the pool would cost more than the swing whenever
+        # another process holds a core.
+        _chunk(rows, 0, n, float(h), ts, float(t_post), summary, impact_state, samples)
+    else:
+        _batch(rows, float(h), ts, float(t_post), summary, impact_state, samples)
     return summary, impact_state, samples
