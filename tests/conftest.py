@@ -141,7 +141,7 @@ class Worker:
 
     def stop(self) -> None:
         if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGTERM)
+            self.proc.send_signal(signal.SIGTERM)  # warm shutdown; the main process stops its pool
             try:
                 self.proc.wait(20)
             except subprocess.TimeoutExpired:
