@@ -104,14 +104,16 @@ def table(result: dict) -> str:
     for b in result["batches"]:
         lines.append(f"{b['swings']:>8} {b['seconds']:>10.5f} {b['swings_per_s']:>12,.0f}")
     ivp = result["solve_ivp"]
-    lines.append(f"solve_ivp {ivp['method']} rtol {ivp['rtol']:g}: {ivp['seconds_per_swing'] * 1e3:.2f} ms "
-                 f"per swing ({ivp['swings_per_s']:,.0f} swings/s); batch is "
+    lines.append(f"solve_ivp {ivp['method']} rtol {ivp['rtol']:g}: "
+                 f"{ivp['seconds_per_swing'] * 1e3:.2f} ms per swing "
+                 f"({ivp['swings_per_s']:,.0f} swings/s); the batch simulator is "
                  f"{ivp['speedup_single_swing']:,.0f}x faster for one swing, "
                  f"{ivp['speedup_batch_10000']:,.0f}x per swing in a batch of 10 000")
     acc = result["accuracy"]
-    lines.append(f"impact speed vs {acc['reference']} on {acc['checked']} of {acc['batch']} swings: "
-                 f"max error {acc['max_impact_speed_error_m_s']:.2e} m/s, mean "
-                 f"{acc['mean_impact_speed_error_m_s']:.2e} m/s ({acc['reached_ball']} reached the ball)")
+    lines.append(f"impact speed vs {acc['reference']} on {acc['checked']} of {acc['batch']} "
+                 f"swings: max error {acc['max_impact_speed_error_m_s']:.2e} m/s, mean "
+                 f"{acc['mean_impact_speed_error_m_s']:.2e} m/s "
+                 f"({acc['reached_ball']} of {acc['batch']} reached the ball)")
     return "\n".join(lines)
 
 
@@ -119,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--threads", type=int, help="numba threads (default: all cores)")
-    parser.add_argument("--check", type=int, default=50, help="swings checked against the reference")
+    parser.add_argument("--check", type=int, default=50,
+                        help="swings checked against the reference")
     args = parser.parse_args(argv)
     if args.threads:
         numba.set_num_threads(args.threads)

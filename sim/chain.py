@@ -362,7 +362,8 @@ def lane_accelerations(w: np.ndarray) -> None:
             for l in range(k, MAX_BODIES):
                 a = w[at(L_M + 4 * k + l, i)]
                 for r in range(k):
-                    a -= w[at(L_M + 4 * r + k, i)] * w[at(L_M + 5 * r, i)] * w[at(L_M + 4 * r + l, i)]
+                    a -= (w[at(L_M + 4 * r + k, i)] * w[at(L_M + 5 * r, i)]
+                          * w[at(L_M + 4 * r + l, i)])
                 w[at(L_M + 4 * k + l, i)] = 1.0 / a if l == k else a
         # Uᵀ y = Q with 1/D_k y_k in L_AL, then U θ̈ = D⁻¹ y.
         for k in range(MAX_BODIES):

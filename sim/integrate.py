@@ -3,9 +3,11 @@
 Contract of :func:`integrate_batch` (one solver, fixed-step classical Runge–Kutta):
 
 - every row of ``rows`` (layout of :mod:`sim.chain`) is a swing starting at rest at t = 0;
-- the step is ``h`` (s); the state between steps comes from the quintic Hermite interpolant
-  built from θ, ω = θ̇ and α = θ̈ at both ends of the step (α at the step's end is the first
-  stage of the next step, so the interpolant costs no extra evaluations);
+- the step is ``h`` (s); the integrated state is θ, ω = θ̇ and cos θ, sin θ (so that the
+  equations need no trigonometry); the state between steps comes from the quintic Hermite
+  interpolant built from each quantity and its first two derivatives at both ends of the step
+  (α = θ̈ at the step's end is the first stage of the next step, so the interpolant costs no
+  extra evaluations);
 - impact is the first forward crossing of the ball line (face centre y rising through
   ``y_ball``), located by bracketed secant iteration on the interpolant; the impact speed is
   the face-centre speed there;
@@ -26,7 +28,7 @@ run in parallel over the machine's cores (numba ``prange``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, parallel_chunksize, prange
 
 from sim.chain import (
     G_JREL, G_NB, G_Q0, G_TMAX, J_BASE, J_QLIM, JOINT, L_AL, L_C, L_EY, L_EZ, L_OM, L_S, L_TH,
@@ -451,5 +453,8 @@ def integrate_batch(
         # another process holds a core.
         _chunk(rows, 0, n, float(h), ts, float(t_post), summary, impact_state, samples)
     else:
-        _batch(rows, float(h), ts, float(t_post), summary, impact_state, samples)
+        # Threads take blocks a few at a time rather than an equal share each, so that a
+        # thread whose core another process holds does not keep the whole batch waiting.
+        with parallel_chunksize(4):
+            _batch(rows, float(h), ts, float(t_post), summary, impact_state, samples)
     return summary, impact_state, samples

@@ -14,8 +14,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from sim.chain import (
-    C_SIZE, G_NB, G_Q0, G_TMAX, G_YBALL, accelerations, constants, energy, face_point, face_velocity,
-    powers, swing_block,
+    C_SIZE, G_NB, G_Q0, G_TMAX, G_YBALL, accelerations, constants, energy, face_point,
+    face_velocity, powers, swing_block,
 )
 
 
