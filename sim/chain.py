@@ -152,12 +152,9 @@ def _tanh(x: float) -> float:
 
 
 @njit(inline="always")
-def _torque_law(t, c0, c1, c2, cap, switched, a, lam, t_sw, s, t2) -> float:
-    """The law of :func:`driving_torque`; without the tanh term unless ``switched``."""
+def _torque_law(t, c0, c1, c2, cap, a, lam, t_sw, s, t2) -> float:
     tau = min(max(c0 + t * (c1 + t * c2), -cap), cap)
-    if switched:
-        tau += a * _tanh(lam * (t - t_sw))
-    tau += s * max(t - t2, 0.0)
+    tau += a * _tanh(lam * (t - t_sw)) + s * max(t - t2, 0.0)
     return min(max(tau, -cap), cap)
 
 
@@ -169,9 +166,8 @@ def driving_torque(row: np.ndarray, j: int, t: float) -> float:
     switch, and section 3's shoulder, arm and wrist torques with their late slopes.
     """
     o = J_BASE + JOINT * j
-    a = row[o + J_A]
-    return _torque_law(t, row[o + J_C0], row[o + J_C1], row[o + J_C2], row[o + J_CAP], a != 0.0,
-                       a, row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
+    return _torque_law(t, row[o + J_C0], row[o + J_C1], row[o + J_C2], row[o + J_CAP],
+                       row[o + J_A], row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
 
 
 @njit(inline="always")
@@ -288,16 +284,15 @@ def load_lane(row: np.ndarray, w: np.ndarray, i: int) -> None:
 def lane_driving_torques(w: np.ndarray, t: float) -> None:
     """τ_j(t) of every lane into the L_TAU rows (the law of :func:`driving_torque`).
 
-    The tanh term is most of the cost, so a joint whose lanes all have A = 0 goes without it.
+    Every joint's tanh term is computed, A = 0 or not: the joints' chains of multiplications
+    then run side by side, which is faster than skipping some and waiting on the others'
+    latency.
     """
-    for j in range(MAX_BODIES):
-        switched = False
-        for i in range(LANES):
-            switched |= w[at(L_TA + j, i)] != 0.0
-        for i in range(LANES):
+    for i in range(LANES):
+        for j in range(MAX_BODIES):
             w[at(L_TAU + j, i)] = _torque_law(
                 t, w[at(L_TC0 + j, i)], w[at(L_TC1 + j, i)], w[at(L_TC2 + j, i)],
-                w[at(L_TCAP + j, i)], switched, w[at(L_TA + j, i)], w[at(L_TLAM + j, i)],
+                w[at(L_TCAP + j, i)], w[at(L_TA + j, i)], w[at(L_TLAM + j, i)],
                 w[at(L_TSW + j, i)], w[at(L_TS + j, i)], w[at(L_TT2 + j, i)])
 
 
