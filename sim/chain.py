@@ -61,8 +61,12 @@ C_BY = 36
 C_BZ = 40
 C_SIZE = 44
 
-# Swings per lane block: one AVX-512 register of float64 per quantity.
-LANES = 8
+# Swings per lane block.  LLVM uses 4-wide float64 vectors here (it prefers 256 bits even with
+# AVX-512), and the kernel's chains of divisions and multiplications are latency-bound: 16
+# lanes give the core four independent chains per quantity, ~10 % faster than 8.  A single
+# swing costs a whole block (~0.2 ms).  numba's cache of sim.integrate does not notice a change
+# to this layout: delete the __pycache__ *.nbi/*.nbc files after changing it.
+LANES = 16
 
 # Rows of a lane block, each LANES floats.  Per-swing constants (see load_lane):
 L_DG = 0                     # diagonal of M
