@@ -41,12 +41,12 @@ from numba import njit
 
 MAX_BODIES = 4
 
-# Row layout: 6 numbers per body, 15 per joint, then the globals.
+# Row layout: 6 numbers per body, 16 per joint, then the globals.
 BODY = 6
 B_M, B_I, B_CY, B_CZ, B_LY, B_LZ = range(BODY)
-JOINT = 15
+JOINT = 16
 (J_QLIM, J_CSTOP, J_DSTOP, J_CSPR, J_DSPR, J_QREST,
- J_C0, J_C1, J_C2, J_CAP, J_A, J_LAM, J_TSW, J_S, J_T2) = range(JOINT)
+ J_C0, J_C1, J_C2, J_CAP, J_A, J_LAM, J_TSW, J_S, J_T2, J_IRAMP) = range(JOINT)
 J_BASE = BODY * MAX_BODIES
 G_BASE = J_BASE + JOINT * MAX_BODIES
 (G_NB, G_GE, G_KD, G_FY, G_FZ, G_YBALL, G_Q0, _G_Q1, _G_Q2, _G_Q3, G_TMAX, G_JREL) = range(
@@ -91,7 +91,8 @@ L_TLAM = L_TA + MAX_BODIES
 L_TSW = L_TLAM + MAX_BODIES
 L_TS = L_TSW + MAX_BODIES
 L_TT2 = L_TS + MAX_BODIES
-L_KD = L_TT2 + MAX_BODIES    # ½ C_d ρ A
+L_IRAMP = L_TT2 + MAX_BODIES  # 1 / stop ramp-in penetration (see STOP_RAMP)
+L_KD = L_IRAMP + MAX_BODIES  # ½ C_d ρ A
 L_YBALL = L_KD + 1
 # Inputs of lane_accelerations: the state θ, ω, cos θ, sin θ and the driving torques τ_j.
 L_TH = L_YBALL + 1
@@ -106,12 +107,22 @@ L_Q = L_M + 16
 LANE_ROWS = L_Q + MAX_BODIES
 
 
+#: Penetration (rad) over which a stop's damper comes in.  Below it the damping is scaled by
+#: p / STOP_RAMP, so the stop torque is continuous in (q, q̇) everywhere: a damper switched on
+#: at full strength the instant the joint touches jumps by D|q̇|, which turns fixed-step errors
+#: and finite-difference Jacobians with respect to the starting angles (0 ± 1 ulp on the
+#: stop) into noise (NOTES.md).  Loaded stops sit 10–60 times deeper than this, so the
+#: damper works as specified wherever it matters.
+STOP_RAMP = 1e-3
+
+
 def empty_rows(n: int) -> np.ndarray:
     """Rows for ``n`` swings: zero bodies, no stops, no springs, no torques, no drag."""
     rows = np.zeros((n, ROW))
     for j in range(MAX_BODIES):
         rows[:, J_BASE + JOINT * j + J_QLIM] = -np.inf
         rows[:, J_BASE + JOINT * j + J_CAP] = np.inf
+        rows[:, J_BASE + JOINT * j + J_IRAMP] = 1.0 / STOP_RAMP
     rows[:, G_TMAX] = 1.0
     return rows
 
@@ -174,23 +185,26 @@ def driving_torque(row: np.ndarray, j: int, t: float) -> float:
                        row[o + J_A], row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
 
 
+
+
 @njit(inline="always")
-def _stop(p: float, qd: float, c_stop: float, d_stop: float) -> float:
+def _stop(p: float, qd: float, c_stop: float, d_stop: float, iramp: float) -> float:
     # A select, not a branch, in vector code: both sides are computed, and for a joint without
     # a stop (p = −inf, C = 0) the unused side is NaN.
-    return max(0.0, c_stop * p - d_stop * qd) if p > 0.0 else 0.0
+    return max(0.0, c_stop * p - d_stop * qd * min(1.0, p * iramp)) if p > 0.0 else 0.0
 
 
 @njit(cache=True)
 def stop_torque(row: np.ndarray, j: int, q: float, qd: float) -> float:
-    """One-sided elastic-damped limit stop on relative angle q ≥ q_lim: max(0, C p + D ṗ), p > 0.
+    """One-sided elastic-damped limit stop on q ≥ q_lim: max(0, C p − D q̇ min(1, p/p_r)), p > 0.
 
-    p = q_lim − q is the penetration.  The stop only pushes, so the torque falls continuously to
-    zero as the joint leaves it (no sticky pull at release) and is zero at a start at rest on the
-    stop, which keeps finite-difference Jacobians with respect to the starting angles smooth.
+    p = q_lim − q is the penetration and p_r the ramp-in depth (STOP_RAMP unless the row says
+    otherwise: a near-rigid stop needs a far shallower one).  The stop only pushes, so its torque
+    falls continuously to zero as the joint leaves it (no sticky pull at release), and the
+    damper comes in over the first p_r of penetration, so the torque is continuous on entry too.
     """
     o = J_BASE + JOINT * j
-    return _stop(row[o + J_QLIM] - q, qd, row[o + J_CSTOP], row[o + J_DSTOP])
+    return _stop(row[o + J_QLIM] - q, qd, row[o + J_CSTOP], row[o + J_DSTOP], row[o + J_IRAMP])
 
 
 @njit(cache=True)
@@ -271,7 +285,7 @@ def load_lane(row: np.ndarray, w: np.ndarray, i: int) -> None:
                               (L_CSPR, J_CSPR), (L_DSPR, J_DSPR), (L_QREST, J_QREST),
                               (L_TC0, J_C0), (L_TC1, J_C1), (L_TC2, J_C2), (L_TCAP, J_CAP),
                               (L_TA, J_A), (L_TLAM, J_LAM), (L_TSW, J_TSW), (L_TS, J_S),
-                              (L_TT2, J_T2)):
+                              (L_TT2, J_T2), (L_IRAMP, J_IRAMP)):
             w[at(lane_row + k, i)] = row[o + col] if real else 0.0
         if not real:
             w[at(L_QLIM + k, i)] = -np.inf
@@ -333,7 +347,7 @@ def lane_accelerations(w: np.ndarray) -> None:
             qd = om_j - prev_om
             tau = (w[at(L_TAU + j, i)]
                    + _stop(w[at(L_QLIM + j, i)] - q, qd, w[at(L_CSTOP + j, i)],
-                           w[at(L_DSTOP + j, i)])
+                           w[at(L_DSTOP + j, i)], w[at(L_IRAMP + j, i)])
                    - w[at(L_CSPR + j, i)] * (q - w[at(L_QREST + j, i)])
                    - w[at(L_DSPR + j, i)] * qd)
             w[at(L_Q + j, i)] += tau

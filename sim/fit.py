@@ -402,7 +402,7 @@ def fit(
     except BudgetExpired:
         stopped = True
 
-    sig, poor = _uncertainties(res, full, x_best, ev, stopped)
+    sig, poor = _uncertainties(res, full, x_best)
     tracker.report(1.0, "fit done", cost_best)
     return _result(m, ev, res, full, x_best, cost_best, sig, poor, stages, stopped, t0, recording)
 
@@ -419,14 +419,15 @@ def _local_minima(cost: np.ndarray, rng: np.random.Generator) -> list[int]:
     return sorted((idx[o] for o in order), key=lambda i: cost[i])
 
 
-def _uncertainties(res: Residuals, space: Space, x: np.ndarray, ev: Evaluator,
-                   stopped: bool) -> tuple[dict[str, float | None], list[str]]:
+def _uncertainties(res: Residuals, space: Space,
+                   x: np.ndarray) -> tuple[dict[str, float | None], list[str]]:
     """σ_i = √((JᵀJ)⁻¹)_ii s at x; None along directions the data do not determine."""
-    if stopped and ev.tracker.expired:
+    try:
+        J = jacobian(res, space.names, x, list(range(len(space.names))), space)
+        r = res(space.names, x[None, :])[0]
+    except BudgetExpired:
         # No batch is left in the budget for a Jacobian; σ unknown rather than invented.
         return {n: None for n in space.names}, list(space.names)
-    J = jacobian(res, space.names, x, list(range(len(space.names))), space)
-    r = res(space.names, x[None, :])[0]
     n_data = res.data.size
     s2 = float(r[:n_data] @ r[:n_data]) / max(1, n_data - len(space.names))
     Js = J * space.scale[None, :]
@@ -450,8 +451,6 @@ def _result(m: Model, ev: Evaluator, res: Residuals, space: Space, x: np.ndarray
             sig: dict[str, float | None], poor: list[str], stages: list[dict[str, Any]],
             stopped: bool, t0: float, rec: Recording) -> FitResult:
     params = ev.params(space.names, x)
-    # The reported swing is the model's own (stops exactly at the start, as the service
-    # simulates it): the 1e-9 rad gap changes positions by well under a micrometre.
     swing = simulate(m, params, sample=HISTORY_SAMPLE)
     at_rec = simulate_batch(m, params, 1, t_samples=np.asarray(rec.t), t_post=T_POST)
     ev.n_simulations += 3

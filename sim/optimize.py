@@ -171,7 +171,7 @@ def optimize(
     bound = None
     if "shoulders" in m.bodies:
         bound = baseline.impact_angles["theta_shoulders"] if shoulder_bound is None else shoulder_bound
-    ev = Evaluator(m, held, tracker, stop_gap=False)
+    ev = Evaluator(m, held, tracker)
     cost = SpeedCost(ev, names, bound)
     lo, hi = _bounds(names, held)
     u0 = np.clip(np.array([math.log10(held[n]) if n in LOG and held[n] > 0 else held[n]

@@ -18,8 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.chain import J_BASE, J_IRAMP, JOINT
+from sim.integrate import S_T_RELEASE, integrate_batch
+from sim.models import ARM_CLUB
 from sim.presets import TABLE_1
-from sim.simulate import simulate_batch
 
 #: The geometry section 1 prints (r, l, γ in m, m, rad; I_e in kg m²).
 PRINTED = {"r": 0.8692, "l": 1.106, "gamma": 0.5861, "I_e": 1.525}
@@ -94,7 +96,7 @@ def simulated_release(l: float, torque: str = "step", level: float = 100.0,
 
     C_w = 10⁷ N m/rad deflects the stop by ~10⁻⁵ rad.  The damper delays the unloading (its
     torque −D q̇ opposes the opening joint), so it is kept light: D_w = 600 N m s/rad is 0.14
-    of critical; with it the measured angle is within 0.1 % of the rigid-body closed form,
+    of critical; with it the measured angle is within 0.05 % of the rigid-body closed form,
     and the 5 µs step resolves the stop's 730 Hz oscillation.
     """
     t = TABLE_1
@@ -102,7 +104,12 @@ def simulated_release(l: float, torque: str = "step", level: float = 100.0,
               "C_w": C_w, "D_w": D_w, "tau_amx": 1e6,
               "tau_a0": level if torque == "step" else 0.0,
               "tau_a1": level if torque == "ramp" else 0.0}
-    first = simulate_batch("arm-club", params, 1, h=h)
-    t_rel = float(first.release_time[0])
-    at = simulate_batch("arm-club", params, 1, t_samples=np.array([t_rel]), h=h)
-    return float(at.states[0, 0, 0] - t["theta_a0"])
+    rows = ARM_CLUB.rows(params)
+    # Its penetrations are ~10⁻⁶ rad: the damper must come in within a fraction of that (here:
+    # by the time the spring carries 1 N m), or the step load would bounce the club off an
+    # undamped stop.
+    rows[:, J_BASE + JOINT * 1 + J_IRAMP] = C_w / 1.0
+    summary, _, _ = integrate_batch(rows, h)
+    t_rel = float(summary[0, S_T_RELEASE])
+    _, _, states = integrate_batch(rows, h, np.array([t_rel]))
+    return float(states[0, 0, 0] - t["theta_a0"])

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping
 from typing import Any, Literal
 
@@ -73,6 +74,7 @@ def run_study(
     """Run one study (docs/sim-api.md); JSON-able, ``kind`` inside, ``stopped_early`` when the
     budget ran out (the rows done so far are returned)."""
     m = get_model(model)
+    started = time.perf_counter()
     tracker = Tracker(monotone(progress), cancel, time_budget)
     if kind == "factoring":
         out = _factoring(m.name, dict(params), tracker, cancel)
@@ -83,7 +85,7 @@ def run_study(
     else:
         raise ParameterError(f"unknown study {kind!r} (known: factoring, scaling, sensitivity)")
     tracker.report(1.0, f"{kind} done")
-    return {"kind": kind, "model": m.name, **out}
+    return {"kind": kind, "model": m.name, **out, "wall_time_s": time.perf_counter() - started}
 
 
 def _near_optimal(model: str, params: dict[str, float], tracker: Tracker, cancel: CancelCheck | None,

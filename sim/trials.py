@@ -16,14 +16,6 @@ from sim.models import Model, get_model
 from sim.progress import Progress, ProgressCallback, Tracker
 from sim.simulate import BatchResult, simulate_batch
 
-#: The stops start a hair open.  The chain sums relative starting angles into absolute ones and
-#: differences them back, so "exactly on the stop" is a penetration of ±1 ulp whose sign is left
-#: to rounding; entering the stop switches its damper on at once (max(0, C p − D q̇) jumps to
-#: D|q̇| as p turns positive), so finite-difference Jacobians with respect to the starting angles
-#: became noise (NOTES.md).  A 1e-9 rad gap is far above rounding and far below anything a
-#: recording could show (the first RK4 stage that can close it moves the joint ~1e-4 rad).
-STOP_GAP = 1e-9
-
 
 def monotone(progress: ProgressCallback | None) -> ProgressCallback | None:
     """``progress`` seeing a fraction that never goes back: stages estimate their own shares, and
@@ -73,16 +65,12 @@ class Evaluator:
     """
 
     def __init__(self, model: str | Model, base: Mapping[str, float], tracker: Tracker,
-                 t_samples: np.ndarray | None = None, t_post: float = 0.0,
-                 stop_gap: bool = True) -> None:
+                 t_samples: np.ndarray | None = None, t_post: float = 0.0) -> None:
         self.model = get_model(model) if isinstance(model, str) else model
         self.base = dict(base)
         self.tracker = tracker
         self.t_samples = t_samples
         self.t_post = t_post
-        # Limits the caller set explicitly are respected; defaulted ones follow the start.
-        self.gapped = [(lim, start) for lim, start in self.model.limits.items()
-                       if stop_gap and lim not in self.base]
         self.n_simulations = 0
         # Where the owner's work stands: reported (and cancellation checked) before each batch.
         self.fraction = 0.0
@@ -92,9 +80,6 @@ class Evaluator:
         table: dict[str, np.ndarray | float] = dict(self.base)
         for i, name in enumerate(names):
             table[name] = X[:, i]
-        k = X.shape[0]
-        for lim, start in self.gapped:
-            table[lim] = np.broadcast_to(table[start], (k,)) - STOP_GAP
         return table
 
     def run(self, names: Sequence[str], X: np.ndarray) -> BatchResult:
@@ -108,7 +93,7 @@ class Evaluator:
                               t_samples=self.t_samples, t_post=self.t_post)
 
     def params(self, names: Sequence[str], x: np.ndarray) -> dict[str, float]:
-        """The full parameter set (held and free) for one vector, without the stop gaps."""
+        """The full parameter set (held and free) for one vector."""
         out = dict(self.base)
         out.update({n: float(v) for n, v in zip(names, x)})
         return out

@@ -95,8 +95,9 @@ def test_fit_result_json(golfer_fits):
 
 @pytest.mark.parametrize("golfer", ["bjh", "gmh"])
 def test_jacobian_smooth_in_starting_angles(golfer):
-    """Central differences at two step sizes agree: the stops start open (sim.trials.STOP_GAP),
-    so the starting-angle columns are derivatives, not rounding noise.  2 % allows for the
+    """Central differences at two step sizes agree: the stop law is continuous on entry
+    (sim.chain.STOP_RAMP), so the starting-angle columns are derivatives, not rounding noise
+    from a start 0 ± 1 ulp on the stop.  2 % allows for the
     kinks the torque caps put in the cost, which the larger step averages over."""
     model, params = preset(golfer)
     rec = synthesize(model, params, noise_mm=NOISE_MM, seed=1)
@@ -145,12 +146,15 @@ def test_fit_cancel_budget_progress():
     rec = synthesize(model, params, noise_mm=NOISE_MM, seed=2)
     with pytest.raises(Cancelled):
         fit(rec, model, cancel=lambda: True)
+    start = perturbed(params, VECTOR_NAMES)
+    # A tenth of the time the whole fit takes here and now: expiry is certain, however
+    # fast or loaded the machine.
+    budget = 0.1 * fit(rec, model, start=start).wall_time_s
     events = []
-    result = fit(rec, model, start=perturbed(params, VECTOR_NAMES), progress=events.append,
-                 time_budget=0.15)
+    result = fit(rec, model, start=start, progress=events.append, time_budget=budget)
     assert result.stopped_early
     # The budget stops the search; the result (one sampled swing) follows within a moment.
-    assert result.wall_time_s < 0.15 + 0.5
+    assert result.wall_time_s < budget + 0.5
     assert math.isfinite(result.rms_residual_mm)
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0

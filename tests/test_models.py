@@ -53,8 +53,10 @@ def test_every_preset_reaches_the_ball_and_starts_on_its_stops() -> None:
         assert result.reached_ball, name
         hist = result.history
         # Starting at rest: zero speed at t = 0, and the face passes the ball line at impact.
+        # 10 µm: the integrator carries cos θ and sin θ as states and finds impact on them;
+        # the history recomputes the face from θ, and the two agree to the RK4 error.
         assert hist["head_speed"][0] == pytest.approx(0.0, abs=1e-12)
-        assert hist["head_y"][-1] == pytest.approx(params.get("y_ball", 0.15), abs=1e-9)
+        assert hist["head_y"][-1] == pytest.approx(params.get("y_ball", 0.15), abs=1e-5)
         assert hist["t"][-1] == pytest.approx(result.impact_time, abs=1e-12)
 
 

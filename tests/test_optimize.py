@@ -56,8 +56,10 @@ def test_optimize_cancel_budget_progress():
     model, params = preset("gmh")
     with pytest.raises(Cancelled):
         optimize(model, params, cancel=lambda: True)
+    # A tenth of the unhurried search's time: expiry is certain on any machine.
+    budget = 0.1 * optimize(model, params, "timing").wall_time_s
     events = []
-    r = optimize(model, params, "timing", progress=events.append, time_budget=0.2)
-    assert r.stopped_early and r.wall_time_s < 0.2 + 0.5
+    r = optimize(model, params, "timing", progress=events.append, time_budget=budget)
+    assert r.stopped_early and r.wall_time_s < budget + 0.5
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0

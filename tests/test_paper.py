@@ -39,7 +39,7 @@ def test_simulated_release_agrees_with_closed_form(l: float) -> None:
     """A near-rigid stop releases where the rigid-body formula says, whichever geometry it has.
 
     0.3 %: the stop's 10⁻⁵ rad compliance and light damper delay the unloading slightly
-    (measured 0.1 %); the closed form is exact only for a perfectly rigid fold.
+    (measured 0.05 %); the closed form is exact only for a perfectly rigid fold.
     """
     closed = table1_phase1(l=l)
     assert simulated_release(l, "step") == pytest.approx(closed.theta_release_step(), rel=3e-3)

@@ -47,8 +47,11 @@ def test_study_cancel_budget_progress():
     model, params = preset("gmh")
     with pytest.raises(Cancelled):
         run_study("factoring", model, params, cancel=lambda: True)
+    full = run_study("factoring", model, params)
+    assert not full["stopped_early"]
     events = []
-    out = run_study("factoring", model, params, progress=events.append, time_budget=0.3)
+    out = run_study("factoring", model, params, progress=events.append,
+                    time_budget=0.1 * full["wall_time_s"])
     assert out["stopped_early"]
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
