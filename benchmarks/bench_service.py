@@ -135,7 +135,7 @@ def main() -> None:
         swing_id = upload(client)
 
         workers: list[subprocess.Popen] = []
-        for n in (1, 2):
+        for n in (1, 2) if args.fits else ():
             while len(workers) < n:
                 i = len(workers) + 1
                 log = work / f"worker{i}.log"
