@@ -139,6 +139,13 @@ class Worker:
         self.proc.wait(10)
         self._fh.close()
 
+    def pause(self) -> None:
+        """SIGSTOP the whole worker: its job freezes wherever it is, still 'running'."""
+        os.killpg(self.proc.pid, signal.SIGSTOP)
+
+    def resume(self) -> None:
+        os.killpg(self.proc.pid, signal.SIGCONT)
+
     def stop(self) -> None:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)  # warm shutdown; the main process stops its pool

@@ -115,7 +115,9 @@ def test_worker_killed_mid_fit_the_job_still_finishes(backend_env, start_worker)
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
     job = api.job(token, s["id"], kind="fit", time_budget=8.0)
-    _wait_running(api, token, job["id"])
+    # Killed as soon as it is claimed: a fit takes a few tenths of a second, and waiting for
+    # its first progress write could see it finish instead.
+    _wait_running(api, token, job["id"], progress=False)
     victim.kill()
     time.sleep(1.0)
     stranded = api.request("GET", f"/jobs/{job['id']}", token).json()
@@ -129,25 +131,32 @@ def test_worker_killed_mid_fit_the_job_still_finishes(backend_env, start_worker)
     api.close()
 
 
-@pytest.mark.xfail(strict=False, reason="cancellation is checked at sim's progress reports; sim.optimize "
-                   "reports too rarely for a cancel to land before a short search ends (open with sim)")
 def test_cancel_a_running_job(api, start_worker):
-    start_worker(api.env)
+    """Cancel lands mid-job.  The job is frozen (SIGSTOP) while running so that the cancel is
+    certainly requested before it could finish, however fast the search is; on SIGCONT the
+    worker's next progress write sees the request and sim stops at its next check."""
+    worker = start_worker(api.env)
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
-    assert api.wait(token, api.job(token, s["id"], kind="fit", time_budget=1.0)["id"])["status"] == "succeeded"
-    # The near-optimal search runs for seconds (a fit of a clean swing converges in under one).
-    job = api.job(token, s["id"], kind="optimize", free="paper", time_budget=120.0)
+    fit_job = api.job(token, s["id"], kind="fit", time_budget=FIT_BUDGET)
+    assert api.wait(token, fit_job["id"])["status"] == "succeeded"
+    # A sensitivity study re-optimises the swing a dozen times: the longest job there is.
+    job = api.job(token, s["id"], kind="study", study="sensitivity", time_budget=120.0)
     _wait_running(api, token, job["id"], progress=False)
+    worker.pause()
+    try:
+        r = api.request("POST", f"/jobs/{job['id']}/cancel", token)
+        assert r.status_code == 200 and r.json()["status"] == "running"
+    finally:
+        worker.resume()
     t0 = time.monotonic()
-    r = api.request("POST", f"/jobs/{job['id']}/cancel", token)
-    assert r.status_code == 200 and r.json()["status"] == "running"
     done = api.wait(token, job["id"], timeout=30)
     assert done["status"] == "cancelled", done
-    assert time.monotonic() - t0 < 4  # well before the search would have ended
+    assert time.monotonic() - t0 < 4  # at the next progress write, not at the study's end
+    assert done["message"] == "cancelled" and done["error"] is None
     assert _results_of(api, job["id"]) == []
     # The worker is free again: the next job runs.
-    nxt = api.job(token, s["id"], kind="fit", time_budget=1.0)
+    nxt = api.job(token, s["id"], kind="fit", time_budget=FIT_BUDGET)
     assert api.wait(token, nxt["id"])["status"] == "succeeded"
 
 
