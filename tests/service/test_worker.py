@@ -28,16 +28,16 @@ def _results_of(api: Api, job_id: int) -> list[Result]:
         return list(s.exec(select(Result).where(Result.job_id == job_id)).all())
 
 
-def _wait_running(api: Api, token: str, job_id: int, timeout: float = 90, progress: bool = True) -> dict:
-    """Until the job is running (and, with ``progress``, sim has reported progress)."""
+def _wait_running(api: Api, token: str, job_id: int, timeout: float = 90) -> dict:
+    """Until a worker has claimed the job."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         job = api.request("GET", f"/jobs/{job_id}", token).json()
-        if job["status"] == "running" and (job["progress"] > 0 or not progress):
+        if job["status"] == "running":
             return job
         assert job["status"] in ("queued", "running"), job
         time.sleep(0.1)
-    raise TimeoutError(f"job {job_id} not running with progress after {timeout} s: {job}")
+    raise TimeoutError(f"job {job_id} not running after {timeout} s: {job}")
 
 
 def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker):
@@ -117,7 +117,7 @@ def test_worker_killed_mid_fit_the_job_still_finishes(backend_env, start_worker)
     job = api.job(token, s["id"], kind="fit", time_budget=8.0)
     # Killed as soon as it is claimed: a fit takes a few tenths of a second, and waiting for
     # its first progress write could see it finish instead.
-    _wait_running(api, token, job["id"], progress=False)
+    _wait_running(api, token, job["id"])
     victim.kill()
     time.sleep(1.0)
     stranded = api.request("GET", f"/jobs/{job['id']}", token).json()
@@ -142,7 +142,7 @@ def test_cancel_a_running_job(api, start_worker):
     assert api.wait(token, fit_job["id"])["status"] == "succeeded"
     # A sensitivity study re-optimises the swing a dozen times: the longest job there is.
     job = api.job(token, s["id"], kind="study", study="sensitivity", time_budget=120.0)
-    _wait_running(api, token, job["id"], progress=False)
+    _wait_running(api, token, job["id"])
     worker.pause()
     try:
         r = api.request("POST", f"/jobs/{job['id']}/cancel", token)
