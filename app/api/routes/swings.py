@@ -62,7 +62,10 @@ async def _parse_upload(request: Request) -> tuple[Any, SwingMeta, str]:
             text = (await upload.read()).decode("utf-8-sig")
         except UnicodeDecodeError as exc:
             raise invalid(("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}") from exc
-        meta_in = {k: v for k, v in form.items() if k in ("date", "club", "label") and isinstance(v, str)}
+        # A form's blank field (an HTML date input left empty posts "date=") means "not given":
+        # the default applies, as when the field is left out.
+        meta_in = {k: v for k, v in form.items()
+                   if k in ("date", "club", "label") and isinstance(v, str) and v.strip()}
         unknown = sorted(set(form.keys()) - {"file", "date", "club", "label"})
         if unknown:
             raise invalid(("body", unknown[0]), "unknown form field; expected file, date, club, label")
