@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import datetime as dt
+import threading
+
 import httpx
-from sqlmodel import Session
+from sqlalchemy import update
+from sqlmodel import Session, select
 
 from app.db import get_engine
-from app.models import Job, JobStatus, Swing
+from app.models import Job, JobStatus, Result, Swing, utcnow
 from tests.browser.conftest import recording_csv, wait_for
 
 
@@ -70,8 +74,7 @@ def test_job_progress_updates_live(logged_in, service):
     engine = get_engine(service.settings)
 
     def write(job_id: int | None = None, **values) -> int:
-        # One short transaction per change, as the worker writes: SQLite transactions here take
-        # the write lock at BEGIN, so a session held open would stall the page's own requests.
+        # One short transaction per change, as the worker writes.
         with Session(engine) as s:
             if job_id is None:
                 swing = s.get(Swing, service.swing_id)
@@ -84,21 +87,52 @@ def test_job_progress_updates_live(logged_in, service):
             s.commit()
             return job.id
 
-    # A job row as the worker writes it while running (the worker's own progress reports are
-    # exercised by the service fixture's jobs; here we drive the numbers to watch the page).
-    job_id = write(status=JobStatus.running, progress=0.25, message="stage 1")
+    # The test plays the worker running this job: it claims the row and keeps its heartbeat
+    # fresh, as worker.runner does.  A running row without a live heartbeat is a lost job to
+    # the service's real worker, whose recovery pass re-queues it within a second and then
+    # runs a real fit on it, overwriting the numbers this test drives.
+    job_id = write(status=JobStatus.running, progress=0.25, message="stage 1", worker="test@browser",
+                   task_id="test-job", attempts=1, started_at=utcnow(), heartbeat_at=utcnow())
+    stop = threading.Event()
+
+    def heartbeat() -> None:
+        while not stop.wait(0.5):  # well inside DOWNSWING_STALE_AFTER (6 s)
+            with Session(engine) as s:
+                s.exec(update(Job).where(Job.id == job_id, Job.status == JobStatus.running)
+                       .values(heartbeat_at=utcnow()))
+                s.commit()
+
+    beat = threading.Thread(target=heartbeat, name="test-job-heartbeat", daemon=True)
+    beat.start()
     try:
         page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
         row = page.locator(f"tr.job[data-job='{job_id}']")
         assert row.locator("progress").get_attribute("value") == "0.25"
+        assert row.locator(".message").inner_text() == "stage 1"
+        # The page polls: new numbers appear without a reload.
+        page.evaluate("window.__same_document = true")
         write(job_id, progress=0.75, message="stage 2 of 2")
         row.locator(".message", has_text="stage 2 of 2").wait_for(timeout=10_000)
         assert row.locator(".pct").inner_text() == "75 %"
-        write(job_id, status=JobStatus.failed, error="stopped by the test")
+        assert row.locator("progress").evaluate("p => p.value") == 0.75
+        assert row.locator(".status").inner_text() == "running"
+        assert page.evaluate("window.__same_document === true")
+        stop.set()
+        beat.join(5)
+        write(job_id, status=JobStatus.failed, error="stopped by the test", finished_at=utcnow())
         # A finished job reloads the page, which renders it from the server as failed.
-        page.locator(f"tr.job[data-job='{job_id}'][data-status='failed']").wait_for(timeout=10_000)
-        assert "stopped by the test" in page.locator(f"tr.job[data-job='{job_id}'] .message").inner_text()
+        page.wait_for_function("window.__same_document === undefined", timeout=10_000)
+        failed = page.locator(f"tr.job[data-job='{job_id}'][data-status='failed']")
+        failed.wait_for(timeout=10_000)
+        assert "stopped by the test" in failed.locator(".message").inner_text()
+        # Nobody else ran this job: the row still carries only what the test wrote.
+        with Session(engine) as s:
+            job = s.get(Job, job_id)
+            assert (job.worker, job.task_id, job.attempts) == ("test@browser", "test-job", 1)
+            assert s.exec(select(Result).where(Result.job_id == job_id)).first() is None
     finally:
+        stop.set()
+        beat.join(5)
         with Session(engine) as s:
             s.delete(s.get(Job, job_id))
             s.commit()
@@ -111,11 +145,26 @@ def test_upload_form_stores_a_swing_and_rejects_a_bad_file(logged_in, service, g
     good.write_text(recording_csv(gmh[2]))
     page.set_input_files("#file", str(good))
     page.fill("#label", "uploaded in the browser")
-    page.click("#upload button[type=submit]")
+    # Date and club are left blank, as a coach may: the form still posts them, empty.
+    with page.expect_response(lambda r: r.request.method == "POST") as response:
+        page.click("#upload button[type=submit]")
+    assert response.value.status == 303, response.value.text()
     page.wait_for_url("**/dashboard/swings/*")
-    assert "uploaded in the browser" in page.locator("h1").inner_text()
+    swing_id = int(page.url.rsplit("/", 1)[1])
+    heading = page.locator("h1").inner_text()
+    assert "uploaded in the browser" in heading and dt.date.today().isoformat() in heading
+    with Session(get_engine(service.settings)) as s:
+        swing = s.get(Swing, swing_id)
+        assert (swing.golfer_id, swing.label, swing.club, swing.source) == (
+            service.golfer_id, "uploaded in the browser", "", "csv")
+        assert swing.n_samples == len(gmh[2]["t"])
+
+    def n_swings() -> int:
+        with Session(get_engine(service.settings)) as s:
+            return len(s.exec(select(Swing.id).where(Swing.golfer_id == service.golfer_id)).all())
 
     page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
+    before = n_swings()
     bad = tmp_path / "bad.csv"
     bad.write_text("t,wrist_y,wrist_z,club_y,club_z\n0,0.1,0.2,0.3,0.4\n0.01,abc,0.2,0.3,0.4\n")
     page.set_input_files("#file", str(bad))
@@ -124,6 +173,9 @@ def test_upload_form_stores_a_swing_and_rejects_a_bad_file(logged_in, service, g
     assert response.value.status == 422
     error = page.locator(".error").inner_text()
     assert "Upload rejected" in error and "wrist_y" in error
+    assert n_swings() == before  # a rejected upload stores nothing
+    with service.api() as api:  # leave the shared golfer as the other tests expect him
+        api.delete(f"/swings/{swing_id}").raise_for_status()
 
 
 def test_3d_link_opens_this_swing_and_only_for_its_coach(logged_in, service, artifacts):
