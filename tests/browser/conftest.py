@@ -117,6 +117,11 @@ def viewer(gmh, tmp_path_factory):
     handle.stop()
 
 
+def colour_pixels(img: np.ndarray, rgb: tuple[int, int, int], tol: int = 30) -> int:
+    """How many pixels of an RGB(A) image lie within ``tol`` of ``rgb`` in every channel."""
+    return int((np.abs(img[..., :3].astype(int) - np.array(rgb)).max(axis=-1) <= tol).sum())
+
+
 def wait_for(predicate, timeout: float = 20.0, what: str = "condition"):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

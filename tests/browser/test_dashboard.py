@@ -6,12 +6,15 @@ import datetime as dt
 import threading
 
 import httpx
+import imageio.v3 as iio
 from sqlalchemy import update
 from sqlmodel import Session, select
 
 from app.db import get_engine
 from app.models import Job, JobStatus, Result, Swing, utcnow
-from tests.browser.conftest import recording_csv, wait_for
+from app.viewer_scene import SEGMENTS
+from app.viewer_view import PALETTES, RECORDED_COLOUR
+from tests.browser.conftest import colour_pixels, recording_csv, wait_for
 
 
 def test_login_is_required_and_the_cookie_is_httponly(service):
@@ -189,7 +192,20 @@ def test_3d_link_opens_this_swing_and_only_for_its_coach(logged_in, service, art
     assert view.scene.title.startswith("G. M. Hunt")
     assert [m.label for m in view.scene.motions] == ["fitted", "near-optimal"]
     viewer_page.get_by_text("torques and speeds").first.wait_for(timeout=20_000)
-    viewer_page.screenshot(path=str(artifacts / "viewer-from-dashboard.png"))
+
+    # The GUI is up before the scene has faded in: wait until the page itself shows every
+    # segment of the chain (in either swing's colours, they overlay at t = 0) and the dark
+    # recorded points at full contrast, then keep that frame.
+    def drawn():
+        shot = viewer_page.screenshot()
+        img = iio.imread(shot, extension=".png")
+        counts = {name: max(colour_pixels(img, fit_rgb), colour_pixels(img, opt_rgb))
+                  for name, fit_rgb, opt_rgb in zip(SEGMENTS, PALETTES["fitted"], PALETTES["near-optimal"])}
+        counts["recorded points"] = colour_pixels(img, RECORDED_COLOUR)
+        return shot if min(counts.values()) > 30 else None
+
+    shot = wait_for(drawn, timeout=30, what="the chain and the recorded points drawn in the viewer page")
+    (artifacts / "viewer-from-dashboard.png").write_bytes(shot)
     viewer_page.close()
     # Another coach's swing is not found for this coach, so no viewer link is issued.
     r = page.request.get(f"{service.base}/dashboard/swings/{service.other_swing_id}/view", max_redirects=0)

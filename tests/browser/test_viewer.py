@@ -9,13 +9,9 @@ import imageio.v3 as iio
 
 from app.viewer_scene import SEGMENTS
 from app.viewer_view import PALETTES
-from tests.browser.conftest import wait_for
+from tests.browser.conftest import colour_pixels, wait_for
 
 RENDER = (540, 720)
-
-
-def colour_pixels(img: np.ndarray, rgb: tuple[int, int, int], tol: int = 30) -> int:
-    return int((np.abs(img[..., :3].astype(int) - np.array(rgb)).max(axis=-1) <= tol).sum())
 
 
 def open_view(page, viewer, swing_id: int = 7):
