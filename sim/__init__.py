@@ -5,14 +5,19 @@ coordinates have their origin at the hub n0, ``y`` horizontal toward the target,
 plane.  The public names are re-exported here; modules hold one idea of the paper each.
 """
 
+from sim.fit import FitResult, fit
 from sim.models import MODELS, Model, ParameterError, get_model
+from sim.optimize import OptimizeResult, optimize
 from sim.presets import PRESETS, preset, standard_man
 from sim.progress import Cancelled, Progress
 from sim.recording import Recording, RecordingError
 from sim.scaling import scale
 from sim.simulate import BatchResult, SwingResult, simulate, simulate_batch
+from sim.studies import run_study
+from sim.synth import synthesize
 
 __all__ = [
+    "FitResult", "fit", "OptimizeResult", "optimize", "run_study", "synthesize",
     "MODELS", "Model", "ParameterError", "get_model",
     "PRESETS", "preset", "standard_man",
     "Cancelled", "Progress",
