@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from sqlmodel import Session, col, select
+
 from app import arrays
 from app.models import Result, Swing
 from app.schemas import ResultPublic, SwingDetail, SwingPublic
@@ -12,6 +16,15 @@ def result_public(result: Result, include_arrays: bool) -> ResultPublic:
     return ResultPublic(id=result.id, job_id=result.job_id, swing_id=result.swing_id,
                         golfer_id=result.golfer_id, kind=result.kind, impact_speed=result.impact_speed,
                         created_at=result.created_at, data=data)
+
+
+def results_where(session: Session, owner: Any, kind: str | None,
+                  include_arrays: bool) -> list[ResultPublic]:
+    """Results matching ``owner`` (a column condition: one swing's, one golfer's), newest first."""
+    q = select(Result).where(owner).order_by(col(Result.id).desc())
+    if kind:
+        q = q.where(Result.kind == kind)
+    return [result_public(r, include_arrays) for r in session.exec(q).all()]
 
 
 def swing_detail(swing: Swing) -> SwingDetail:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Query, Response, status
-from sqlmodel import col, select
+from sqlmodel import select
 
 from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import owned
-from app.api.present import result_public
+from app.api.present import results_where
 from app.models import Golfer, JobStatus, Job, Result, Swing, utcnow
 from app.schemas import (GolferCreate, GolferHistory, GolferPublic, GolferUpdate, ResultPublic,
                          SessionPoint)
@@ -78,10 +78,7 @@ def results(golfer_id: Id, coach: CoachDep, session: SessionDep,
             include_arrays: bool = Query(False, description="include histories and residuals")
             ) -> list[ResultPublic]:
     owned(session, Golfer, golfer_id, coach)
-    q = select(Result).where(Result.golfer_id == golfer_id).order_by(col(Result.id).desc())
-    if kind:
-        q = q.where(Result.kind == kind)
-    return [result_public(r, include_arrays) for r in session.exec(q).all()]
+    return results_where(session, Result.golfer_id == golfer_id, kind, include_arrays)
 
 
 @router.get("/{golfer_id}/history", response_model=GolferHistory,

@@ -16,7 +16,7 @@ from starlette.formparsers import MultiPartException
 from app import arrays
 from app.api.deps import CeleryDep, CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import from_pydantic, invalid, owned
-from app.api.present import result_public, swing_detail
+from app.api.present import results_where, swing_detail
 from app.jobs import send_job
 from app.models import Coach, Golfer, Job, JobStatus, Result, Swing
 from app.schemas import JobCreate, JobPublic, ResultPublic, SwingDetail, SwingJSON, SwingMeta, SwingPublic
@@ -155,10 +155,7 @@ def results(swing_id: Id, coach: CoachDep, session: SessionDep,
             include_arrays: bool = Query(True, description="include histories and residuals")
             ) -> list[ResultPublic]:
     owned(session, Swing, swing_id, coach)
-    q = select(Result).where(Result.swing_id == swing_id).order_by(col(Result.id).desc())
-    if kind:
-        q = q.where(Result.kind == kind)
-    return [result_public(r, include_arrays) for r in session.exec(q).all()]
+    return results_where(session, Result.swing_id == swing_id, kind, include_arrays)
 
 
 @router.post("/swings/{swing_id}/jobs", status_code=status.HTTP_202_ACCEPTED, response_model=JobPublic,
