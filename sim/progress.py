@@ -58,3 +58,8 @@ class Tracker:
     @property
     def expired(self) -> bool:
         return self._deadline is not None and time.monotonic() > self._deadline
+
+    @property
+    def remaining(self) -> float | None:
+        """Seconds left of the budget (None: no budget), the budget of a sub-task."""
+        return None if self._deadline is None else max(0.0, self._deadline - time.monotonic())

@@ -91,10 +91,11 @@ def run_study(
 def _near_optimal(model: str, params: dict[str, float], tracker: Tracker, cancel: CancelCheck | None,
                   lo: float, hi: float, bound: float | None = None):
     """The paper's search, the shoulders held at impact to ``bound`` (the golfer's own swing's
-    angle, so that every variant of him finishes his swing in the same place)."""
+    angle, so that every variant of him finishes his swing in the same place).  It gets what
+    is left of the study's budget; a search cut short by it is no row of the study."""
     part = _Part(tracker, cancel, lo, hi)
     return optimize(model, params, "paper", progress=part.progress, cancel=cancel,
-                    shoulder_bound=bound)
+                    time_budget=tracker.remaining, shoulder_bound=bound)
 
 
 def _factoring(model: str, params: dict[str, float], tracker: Tracker,
@@ -108,6 +109,8 @@ def _factoring(model: str, params: dict[str, float], tracker: Tracker,
             break
         p = {**params, **{k: params[k] * f for k in torque}}
         r = _near_optimal(model, p, tracker, cancel, i / len(FACTORS), (i + 1) / len(FACTORS), bound)
+        if r.stopped_early:
+            break
         rows.append({"factor": f, "impact_speed": r.impact_speed, "duration": r.impact_time,
                      "parameters": {k: r.parameters[k] for k in r.free}})
         if f == 1.0:
@@ -143,9 +146,9 @@ def _sensitivity(model: str, params: dict[str, float], tracker: Tracker,
     n_tasks = len(names) + 1
     bound = _shoulder_at_impact(model, full)
     base = _near_optimal(model, full, tracker, cancel, 0.0, 1.0 / n_tasks, bound)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for i, name in enumerate(names):
-        if tracker.expired:
+        if base.stopped_early or tracker.expired:
             break
         p = dict(full)
         p[name] = full[name] * (1.0 + SENSITIVITY_STEP)
@@ -154,6 +157,8 @@ def _sensitivity(model: str, params: dict[str, float], tracker: Tracker,
         except ParameterError as exc:  # a +5 % change that leaves no swing reaching the ball
             rows.append({"parameter": name, "error": str(exc)})
             continue
+        if r.stopped_early:
+            break
         group = next(g for g, members in groups.items() if name in members)
         rows.append({"parameter": name, "group": group, "value": full[name],
                      "impact_speed": r.impact_speed,

@@ -50,8 +50,12 @@ def test_study_cancel_budget_progress():
     full = run_study("factoring", model, params)
     assert not full["stopped_early"]
     events = []
-    out = run_study("factoring", model, params, progress=events.append,
-                    time_budget=0.1 * full["wall_time_s"])
+    budget = 0.1 * full["wall_time_s"]
+    out = run_study("factoring", model, params, progress=events.append, time_budget=budget)
     assert out["stopped_early"]
+    # The inner searches get what is left of the budget, so the study ends with it (the
+    # margin is one batch and the result's own simulation), and no row is a cut-short search.
+    assert out["wall_time_s"] < budget + 0.5
+    assert len(out["rows"]) < len(full["rows"])
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
