@@ -28,6 +28,11 @@ PLANE_COLOUR = (120, 170, 230)
 SEGMENT_THICKNESS = {"shoulders": 0.05, "arms": 0.045, "grip": 0.035, "shaft": 0.025}
 SPEEDS = {"1x (real time)": 1.0, "0.25x": 0.25, "0.1x": 0.1, "0.05x": 0.05, "0.02x": 0.02}
 DEFAULT_SPEED = "0.1x"
+FRAME_MARGIN = 0.08  # fraction of the field of view kept free around the framed box
+# viser's floating control panel: control_width="large" is 24 em of 16 px, plus its 16 px gap
+# to the edge; at or below Mantine's xs breakpoint (36 em) it becomes a bottom sheet instead.
+PANEL_PX = 24 * 16 + 16
+MOBILE_MAX_PX = 36 * 16
 PLOT_MIN_INTERVAL = 0.08  # s between uPlot cursor updates while playing: the plots are heavier
 
 
@@ -182,9 +187,9 @@ class SwingView:
                 point_size=0.03,
                 point_shape="circle",
             )
+        self._framed: tuple[np.ndarray, np.ndarray] | None = None  # the box the camera last framed
         self._build_gui()
-        self._set_camera()
-        self._apply_layout()
+        self._apply_layout()  # also frames the camera on what is shown
         self.show(0.0, force_plots=True)
 
     # -- GUI -----------------------------------------------------------------------------
@@ -233,21 +238,84 @@ class SwingView:
         self.playing = self.buttons.value == "Play"
         self._last_tick = time.monotonic()
 
-    def _set_camera(self) -> None:
+    def _offset(self) -> float:
+        """How far along x each further swing is drawn: 0 when overlaid."""
         lo, hi = self.scene.extent()
-        centre = (lo + hi) / 2
-        size = float(np.max(hi - lo))
+        return float(hi[0] - lo[0]) + 0.6 if self.layout.value == "side by side" else 0.0
+
+    def shown_points(self) -> np.ndarray:
+        """Lab points (n, 3) of what is drawn now, layout offsets included.
+
+        The visible swings' chains over the whole motion (their head traces are part of it),
+        their label anchors and, when shown, the recorded points.  With nothing shown, every
+        point of the scene.
+        """
+        offset = self._offset()
+        pts = []
+        for i, (nodes, box) in enumerate(zip(self.nodes, self.toggles)):
+            if not box.value:
+                continue
+            shift = np.array([i * offset, 0.0, 0.0])
+            pts.append(nodes.motion.points.reshape(-1, 3) + shift)
+            pts.append(np.asarray(nodes.label.position, dtype=float)[None] + shift)
+        if self.recorded is not None and self.recorded.visible:
+            pts += [p for p in self.scene.recorded.values() if len(p)]
+        if not pts:
+            pts = [m.points.reshape(-1, 3) for m in self.scene.motions] + list(self.scene.recorded.values())
+        return np.concatenate([p for p in pts if len(p)], axis=0)
+
+    def _view_direction(self) -> np.ndarray:
         # Square on to the swing plane from the ball's side (along its normal, nudged toward the
         # target so the chain is not seen edge-on): the whole arc is visible at true shape.
         phi = self.scene.phi
         direction = np.array([0.25, np.cos(phi), np.sin(phi)])
-        self.client.camera.up_direction = (0.0, 0.0, 1.0)
-        self.client.camera.position = centre + 1.25 * size * direction / np.linalg.norm(direction)
-        self.client.camera.look_at = centre
+        return direction / np.linalg.norm(direction)
+
+    def _view_basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(right, up, forward) unit vectors of the framing view; world z stays up on screen."""
+        forward = -self._view_direction()
+        right = np.cross(forward, np.array([0.0, 0.0, 1.0]))
+        right /= np.linalg.norm(right)
+        return right, np.cross(right, forward), forward
+
+    def _frame_camera(self, points: np.ndarray, margin: float = FRAME_MARGIN) -> None:
+        """Point this client's camera at the points' bounding box, far enough back that it fits.
+
+        The box is taken in the view's own axes (right, up, along the view), so it hugs the
+        nearly planar swing instead of the lab axes' box around the inclined plane.
+        """
+        camera = self.client.camera
+        basis = np.stack(self._view_basis())  # rows: right, up, forward
+        local = points @ basis.T
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        centre = ((lo + hi) / 2) @ basis
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        rel = corners - (lo + hi) / 2
+        fov = float(camera.fov) if camera.fov > 0 else np.radians(75.0)  # vertical, radians
+        width = camera.image_width if camera.image_height > 0 else 0
+        aspect = camera.aspect if width else 4 / 3
+        tan_v = np.tan(fov / 2) / (1.0 + margin)
+        tan_h = tan_v * aspect
+        # The control panel floats over the canvas's right edge on a desktop-sized page: keep
+        # the swings in the part of the canvas left of it (fraction w of the width is covered).
+        w = PANEL_PX / width if width > MOBILE_MAX_PX and PANEL_PX / width < 0.6 else 0.0
+        a, b, c = rel[:, 0], rel[:, 1], rel[:, 2]
+        # With the camera D back along the view and moved s = w D tan_h to the right, a corner
+        # (a right, b up, c farther than the centre) lands at u = (a - s) / ((D + c) tan_h) and
+        # v = b / ((D + c) tan_v); it fits when -1 <= u <= 1 - 2w and |v| <= 1.
+        need = np.concatenate([
+            a / ((1 - w) * tan_h) - (1 - 2 * w) * c / (1 - w),
+            -a / ((1 - w) * tan_h) - c / (1 - w),
+            np.abs(b) / tan_v - c,
+        ])
+        distance = max(float(need.max()), 0.5)
+        target = centre + basis[0] * (w * distance * tan_h)
+        camera.up_direction = (0.0, 0.0, 1.0)
+        camera.position = target + distance * self._view_direction()
+        camera.look_at = target
 
     def _apply_layout(self) -> None:
-        lo, hi = self.scene.extent()
-        offset = float(hi[0] - lo[0]) + 0.6 if self.layout.value == "side by side" else 0.0
+        offset = self._offset()
         first_visible = True
         with self.client.atomic():
             for i, (nodes, box) in enumerate(zip(self.nodes, self.toggles)):
@@ -259,6 +327,13 @@ class SwingView:
                 first_visible = first_visible and not box.value
             if self.recorded is not None:
                 self.recorded.visible = self.show_recorded.value and self.toggles[0].value
+            # Re-frame only when what is shown moved or changed, so a coach's own orbiting is
+            # kept across unrelated toggles (trace, plane).
+            points = self.shown_points()
+            box = (points.min(axis=0), points.max(axis=0))
+            if self._framed is None or not (np.allclose(box[0], self._framed[0]) and np.allclose(box[1], self._framed[1])):
+                self._frame_camera(points)
+                self._framed = box
 
     # -- playback ------------------------------------------------------------------------
     def show(self, t: float, force_plots: bool = False) -> None:

@@ -85,10 +85,57 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
     time.sleep(0.3)
     assert view.time.value == paused
 
+    # Mid-downswing every segment of both chains is clear of the others.
+    view.time.value = 0.12
+    overlay_pose = (view.client.camera.position.copy(), view.client.camera.look_at.copy())
     view.layout.value = "side by side"
-    time.sleep(0.8)
     assert view.nodes[1].frame.position[0] > 1.0
+    shown = view.shown_points()
+    assert np.ptp(shown[:, 0]) > view.nodes[1].frame.position[0], "the framed points do not span both swings"
+    # The client reports its camera back once it has moved: wait for the re-framed pose.
+    wait_for(lambda: np.linalg.norm(view.client.camera.look_at - overlay_pose[1]) > 0.3,
+             what="the client's camera to re-frame")
+    time.sleep(0.8)
+    # Everything shown (both chains over the whole swing, traces, labels, recorded points)
+    # projects inside the client's view, with the camera as the client reports it.
+    u, v = project(view.client.camera, shown)
+    assert np.abs(u).max() < 1 and np.abs(v).max() < 1, f"leaves the frame: |u| {np.abs(u).max():.2f}, |v| {np.abs(v).max():.2f}"
+    assert max(np.abs(u).max(), np.abs(v).max()) > 0.6, "framed, but far too small"
+    # ... and left of the control panel that floats over the canvas's right edge.
+    panel = page.get_by_test_id("floating-panel").bounding_box()
+    panel_u = 2 * panel["x"] / view.client.camera.image_width - 1
+    assert u.max() < panel_u, f"swings drawn under the control panel: u up to {u.max():.2f}, panel from {panel_u:.2f}"
+
+    # Rendered at the browser's own aspect (the framing is computed for it), both swings show.
+    height = RENDER[0]
+    width = round(height * view.client.camera.aspect)
+    render = view.client.get_render(height, width, transport_format="png")
+    iio.imwrite(artifacts / "viewer-render-side-by-side.png", render)
+    counts = {(label, name): colour_pixels(render, rgb)
+              for label in ("fitted", "near-optimal")
+              for name, rgb in zip(SEGMENTS, PALETTES[label])}
+    # Each chain's long segments (arms, lower shaft) draw plenty of pixels; the short ones
+    # (shoulders, grip) only a handful at this scale, partly behind the joint spheres.
+    for label in ("fitted", "near-optimal"):
+        for name in ("arms", "shaft"):
+            assert counts[label, name] > 40, f"{label} {name} not in frame side by side: {counts}"
+        total = sum(n for (lab, _), n in counts.items() if lab == label)
+        assert total > 150, f"{label} chain barely drawn side by side: {counts}"
     page.screenshot(path=str(artifacts / "viewer-side-by-side.png"))
+
+
+def project(camera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised image coordinates (-1..1 inside the frame) of lab points, OpenCV camera axes."""
+    w, x, y, z = camera.wxyz
+    rot = np.array([  # R_world_camera of the unit quaternion (w, x, y, z)
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+    cam = (points - camera.position) @ rot  # rows: camera-frame coordinates (x right, y down, z ahead)
+    assert (cam[:, 2] > 0).all(), "part of the box is behind the camera"
+    tan_v = np.tan(camera.fov / 2)
+    return cam[:, 0] / cam[:, 2] / (tan_v * camera.aspect), cam[:, 1] / cam[:, 2] / tan_v
 
 
 def test_a_link_without_a_valid_token_shows_nothing(page, viewer):
