@@ -164,34 +164,26 @@ class JobRunner:
             return
         self._last_progress = now
         message = p.message if p.best_cost is None else f"{p.message} (best cost {p.best_cost:.4g})"
+        self._touch("progress", progress=float(p.fraction), message=message[:500])
+
+    def _heartbeat(self) -> None:
+        while not self._stop.wait(self.settings.heartbeat_interval):
+            self._touch("heartbeat")
+
+    def _touch(self, what: str, **values: Any) -> None:
+        """Write ``values`` and the heartbeat to our job row, and learn whether to stop."""
         try:
             with Session(self.engine) as s:
                 row = s.exec(
-                    update(Job).where(self._mine())
-                    .values(progress=float(p.fraction), message=message[:500], heartbeat_at=utcnow())
+                    update(Job).where(self._mine()).values(heartbeat_at=utcnow(), **values)
                     .returning(Job.cancel_requested)
                 ).first()
                 s.commit()
         except OperationalError:
-            log.warning("job %s: progress not recorded (database busy)", self.job_id)
+            log.warning("job %s: %s not recorded (database busy)", self.job_id, what)
             return
         if row is None or row[0]:
             self._cancel.set()  # cancelled, deleted, or taken over: stop at the next check
-
-    def _heartbeat(self) -> None:
-        while not self._stop.wait(self.settings.heartbeat_interval):
-            try:
-                with Session(self.engine) as s:
-                    row = s.exec(
-                        update(Job).where(self._mine()).values(heartbeat_at=utcnow())
-                        .returning(Job.cancel_requested)
-                    ).first()
-                    s.commit()
-            except OperationalError:
-                log.warning("job %s: heartbeat not recorded (database busy)", self.job_id)
-                continue
-            if row is None or row[0]:
-                self._cancel.set()
 
     # -- outcomes ------------------------------------------------------------------------------
     def _finish(self, status: JobStatus, error: str | None = None, message: str | None = None) -> None:
