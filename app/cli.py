@@ -10,9 +10,9 @@ import sys
 
 import typer
 from rich.console import Console
-from sim.cli import app
 
 from app.core.config import get_settings
+from sim.cli import app
 
 # Messages go to stderr, unwrapped (URLs stay whole); stdout carries only the token.
 console = Console(stderr=True, soft_wrap=True)
@@ -23,7 +23,9 @@ app.add_typer(coach_app, name="coach")
 
 
 @db_app.command("upgrade")
-def db_upgrade(revision: str = typer.Argument("head", help="Alembic revision to upgrade to")) -> None:
+def db_upgrade(
+    revision: str = typer.Argument("head", help="Alembic revision to upgrade to"),
+) -> None:
     """Apply the migrations to DOWNSWING_DATABASE_URL (default: SQLite under DOWNSWING_DATA_DIR)."""
     from app.migrate import upgrade
 
@@ -45,7 +47,9 @@ def coach_create(name: str = typer.Argument(..., help="the coach's name")) -> No
     upgrade(settings)
     with Session(get_engine(settings)) as session:
         coach, token = create_coach(session, name)
-    console.print(f"coach {coach.id} [bold]{coach.name}[/]; token (keep it, it is not stored):", style="dim")
+    console.print(
+        f"coach {coach.id} [bold]{coach.name}[/]; token (keep it, it is not stored):", style="dim"
+    )
     print(token)
 
 
@@ -68,8 +72,18 @@ def serve(
     settings = get_settings()
     upgrade(settings)
     worker = subprocess.Popen(
-        [sys.executable, "-m", "celery", "-A", "worker.celery_app", "worker", "--loglevel=INFO",
-         f"--concurrency={workers}", "-n", f"downswing-{os.getpid()}@%h"],
+        [
+            sys.executable,
+            "-m",
+            "celery",
+            "-A",
+            "worker.celery_app",
+            "worker",
+            "--loglevel=INFO",
+            f"--concurrency={workers}",
+            "-n",
+            f"downswing-{os.getpid()}@%h",
+        ],
         env=os.environ.copy(),
     )
     api = create_app(settings)
@@ -85,7 +99,9 @@ def serve(
     console.print(f"[bold]downswing[/] dashboard {base}/")
     if handle is not None:
         console.print(f"[bold]downswing[/] viewer    http://{host}:{handle.port}/")
-    console.print(f"database {_redact(settings.sqlalchemy_url)}; broker {_redact(settings.broker_url)}")
+    console.print(
+        f"database {_redact(settings.sqlalchemy_url)}; broker {_redact(settings.broker_url)}"
+    )
     console.print("no coach yet? `downswing coach create NAME` prints a token", style="dim")
     try:
         uvicorn.run(api, host=host, port=port, log_level="info")

@@ -32,7 +32,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         title="downswing",
         version="0.1.0",
         description="Golf-swing coaching on R. S. Sharp's *On the mechanics of the golf swing*: "
-                    "upload swings, fit the golfer's torques, find his near-optimal swing.",
+        "upload swings, fit the golfer's torques, find his near-optimal swing.",
         lifespan=lifespan,
         openapi_url=f"{API_PREFIX}/openapi.json",
         docs_url=f"{API_PREFIX}/docs",
@@ -48,8 +48,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:
         # The database is away or locked for longer than the busy timeout: transient, retry.
         log.warning("database unavailable: %s", exc)
-        return JSONResponse({"detail": "database unavailable, retry shortly"},
-                            status_code=status.HTTP_503_SERVICE_UNAVAILABLE, headers={"Retry-After": "2"})
+        return JSONResponse(
+            {"detail": "database unavailable, retry shortly"},
+            status_code=status.HTTP_503_SERVICE_UNAVAILABLE,
+            headers={"Retry-After": "2"},
+        )
 
     for module in (health, coaches, golfers, swings, jobs):
         app.include_router(module.router, prefix=API_PREFIX)
@@ -59,6 +62,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     #     from app.dashboard import router as dashboard_router
     #     app.include_router(dashboard_router)
     from app.dashboard import router as dashboard_router
+
     app.include_router(dashboard_router)
     # -----------------------------------------------------------------------------------------
     return app

@@ -22,7 +22,9 @@ def utcnow() -> dt.datetime:
 
 def _fk(target: str) -> Any:
     return Field(
-        sa_column=Column(Integer, ForeignKey(target, ondelete="CASCADE"), nullable=False, index=True)
+        sa_column=Column(
+            Integer, ForeignKey(target, ondelete="CASCADE"), nullable=False, index=True
+        )
     )
 
 
@@ -101,7 +103,9 @@ class Job(SQLModel, table=True):
 class Result(SQLModel, table=True):
     id: int | None = Field(default=None, primary_key=True)
     job_id: int = Field(
-        sa_column=Column(Integer, ForeignKey("job.id", ondelete="CASCADE"), nullable=False, unique=True)
+        sa_column=Column(
+            Integer, ForeignKey("job.id", ondelete="CASCADE"), nullable=False, unique=True
+        )
     )
     swing_id: int = _fk("swing.id")
     golfer_id: int = _fk("golfer.id")

@@ -72,7 +72,8 @@ class GolferPublic(Out):
     mass_kg: float
     notes: str
     parameters: dict[str, float] = Field(
-        description="shoulder-arm-club body parameters: the paper's standard man scaled to him")
+        description="shoulder-arm-club body parameters: the paper's standard man scaled to him"
+    )
     created_at: UTCDateTime
     updated_at: UTCDateTime
 
@@ -87,7 +88,8 @@ class SwingMeta(Strict):
 class SwingJSON(SwingMeta):
     recording: dict[str, Any] = Field(
         description="a sim recording: 2-D columns {t, wrist_y, wrist_z, club_y, club_z[, shoulder_y, "
-                    "shoulder_z]} or 3-D {t, markers: {wrist, club[, shoulder]}, hub?}")
+        "shoulder_z]} or 3-D {t, markers: {wrist, club[, shoulder]}, hub?}"
+    )
 
 
 class SwingPublic(Out):
@@ -106,12 +108,16 @@ class SwingPublic(Out):
 
 
 class SwingDetail(SwingPublic):
-    recording: dict[str, list[float]] = Field(description="swing-plane samples in the 2-D column form")
+    recording: dict[str, list[float]] = Field(
+        description="swing-plane samples in the 2-D column form"
+    )
 
 
 # -- jobs ------------------------------------------------------------------------------------
 JobId = Annotated[int, Field(ge=1, le=2**31 - 1)]
-Budget = Annotated[float, Field(gt=0, le=86_400, description="seconds; the work returns its best so far")]
+Budget = Annotated[
+    float, Field(gt=0, le=86_400, description="seconds; the work returns its best so far")
+]
 
 
 class FitJob(Strict):
@@ -124,7 +130,9 @@ class FitJob(Strict):
 class OptimizeJob(Strict):
     kind: Literal["optimize"]
     free: Literal["paper", "timing"] = "paper"
-    fit_job_id: JobId | None = Field(None, description="fit to start from; default the swing's latest")
+    fit_job_id: JobId | None = Field(
+        None, description="fit to start from; default the swing's latest"
+    )
     time_budget: Budget | None = None
 
 
@@ -167,7 +175,9 @@ class ResultSummary(Out):
 
 
 class ResultPublic(ResultSummary):
-    data: dict[str, Any] = Field(description="the sim result: FitResult, OptimizeResult or study dict")
+    data: dict[str, Any] = Field(
+        description="the sim result: FitResult, OptimizeResult or study dict"
+    )
 
 
 class SessionPoint(BaseModel):

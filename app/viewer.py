@@ -94,7 +94,7 @@ class ViewerHandle:
         if path is None or not path.startswith(TOKEN_PATH):
             return None
         with self._lock:
-            grant = self._grants.get(path[len(TOKEN_PATH):])
+            grant = self._grants.get(path[len(TOKEN_PATH) :])
         if grant is None or grant.expires < time.monotonic():
             return None
         return grant.swing_id
@@ -126,7 +126,9 @@ class ViewerHandle:
                 try:
                     view.tick()
                 except Exception:  # a tab closing mid-update must not stop everyone's playback
-                    log.exception("viewer playback tick failed for client %s", view.client.client_id)
+                    log.exception(
+                        "viewer playback tick failed for client %s", view.client.client_id
+                    )
 
 
 def _connection_path(server: viser.ViserServer, client: viser.ClientHandle) -> str | None:
@@ -158,7 +160,9 @@ def start_viewer(
         from app.dashboard.data import scene_loader
 
         loader = scene_loader(settings)
-    server = viser.ViserServer(host=host, port=settings.viewer_port if port is None else port, verbose=False)
+    server = viser.ViserServer(
+        host=host, port=settings.viewer_port if port is None else port, verbose=False
+    )
     server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False)
     link_host = public_host or ("127.0.0.1" if host in ("0.0.0.0", "::") else host)
     return ViewerHandle(server, loader, link_host)

@@ -55,8 +55,20 @@ class SceneDataError(ValueError):
 
 
 HISTORY_KEYS = (
-    "t", "shoulder_y", "shoulder_z", "wrist_y", "wrist_z", "shaft_y", "shaft_z",
-    "head_y", "head_z", "head_speed", "wrist_speed", "tau_s", "tau_a", "tau_w",
+    "t",
+    "shoulder_y",
+    "shoulder_z",
+    "wrist_y",
+    "wrist_z",
+    "shaft_y",
+    "shaft_z",
+    "head_y",
+    "head_z",
+    "head_speed",
+    "wrist_speed",
+    "tau_s",
+    "tau_a",
+    "tau_w",
 )
 
 
@@ -137,11 +149,15 @@ def build_scene(
     motions: list[Motion] = []
     if fit and fit.get("history"):
         motions.append(
-            motion_from_history("fitted", fit["history"], phi, fit.get("impact_time"), fit.get("impact_speed"))
+            motion_from_history(
+                "fitted", fit["history"], phi, fit.get("impact_time"), fit.get("impact_speed")
+            )
         )
     if optimize and optimize.get("history"):
         motions.append(
-            motion_from_history("near-optimal", optimize["history"], phi, None, optimize.get("impact_speed"))
+            motion_from_history(
+                "near-optimal", optimize["history"], phi, None, optimize.get("impact_speed")
+            )
         )
     recorded: dict[str, np.ndarray] = {}
     for name in ("wrist", "club", "shoulder"):

@@ -55,7 +55,9 @@ def _segments(frame: np.ndarray) -> np.ndarray:
 class _MotionNodes:
     """The scene nodes of one motion, grouped under a frame so the group can be moved or hidden."""
 
-    def __init__(self, client: viser.ClientHandle, scene: SwingScene, index: int, motion: Motion) -> None:
+    def __init__(
+        self, client: viser.ClientHandle, scene: SwingScene, index: int, motion: Motion
+    ) -> None:
         self.motion = motion
         root = f"/swing/{index}"
         palette = PALETTES.get(motion.label, PALETTES["fitted"])
@@ -71,10 +73,14 @@ class _MotionNodes:
             for k, name in enumerate(SEGMENTS)
         ]
         self.joints = [
-            client.scene.add_icosphere(f"{root}/joint{k}", radius=0.025, color=(60, 60, 60), position=motion.points[0, k])
+            client.scene.add_icosphere(
+                f"{root}/joint{k}", radius=0.025, color=(60, 60, 60), position=motion.points[0, k]
+            )
             for k in range(1, 4)
         ]
-        self.head = client.scene.add_icosphere(f"{root}/head", radius=0.06, color=HEAD_COLOUR, position=motion.points[0, 4])
+        self.head = client.scene.add_icosphere(
+            f"{root}/head", radius=0.06, color=HEAD_COLOUR, position=motion.points[0, 4]
+        )
         head = motion.points[:, 4]
         colours = speed_colours(motion.head_speed)
         self.trace = client.scene.add_line_segments(
@@ -86,7 +92,9 @@ class _MotionNodes:
         # Labels of overlaid swings are stacked so they do not print over each other.
         top = motion.points[:, :, 2].max() + 0.25 + 0.18 * index
         speed = f"{motion.impact_speed:.1f} m/s at impact" if motion.impact_speed else ""
-        self.label = client.scene.add_label(f"{root}/label", f"{motion.label} {speed}", position=(0.0, 0.0, top))
+        self.label = client.scene.add_label(
+            f"{root}/label", f"{motion.label} {speed}", position=(0.0, 0.0, top)
+        )
         self.plane = _add_plane(client, f"{root}/plane", scene)
         self.index = 0
 
@@ -117,7 +125,14 @@ def _add_plane(client: viser.ClientHandle, name: str, scene: SwingScene) -> vise
     verts = np.array([[y, -z * s, z * c] for y, z in corners], dtype=np.float32)
     faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
     return client.scene.add_mesh_simple(
-        name, verts, faces, color=PLANE_COLOUR, opacity=0.18, side="double", cast_shadow=False, receive_shadow=False
+        name,
+        verts,
+        faces,
+        color=PLANE_COLOUR,
+        opacity=0.18,
+        side="double",
+        cast_shadow=False,
+        receive_shadow=False,
     )
 
 
@@ -125,8 +140,12 @@ class _TimePlot:
     """A uPlot chart of one motion's channels with a vertical line at the time cursor."""
 
     def __init__(
-        self, client: viser.ClientHandle, motion: Motion, title: str,
-        channels: list[tuple[str, np.ndarray, str]], t_end: float,
+        self,
+        client: viser.ClientHandle,
+        motion: Motion,
+        title: str,
+        channels: list[tuple[str, np.ndarray, str]],
+        t_end: float,
     ) -> None:
         self.t = motion.t
         self.values = [v for _, v, _ in channels]
@@ -141,8 +160,10 @@ class _TimePlot:
             data=self._data(0.0),
             series=tuple(series),
             title=title,
-            scales={"x": {"time": False, "auto": False, "range": (0.0, t_end)},
-                    "y": {"auto": False, "range": (self.lo, self.hi)}},
+            scales={
+                "x": {"time": False, "auto": False, "range": (0.0, t_end)},
+                "y": {"auto": False, "range": (self.lo, self.hi)},
+            },
             aspect=1.6,
         )
 
@@ -173,9 +194,13 @@ class SwingView:
 
         lo, hi = scene.extent()
         client.scene.add_grid(
-            "/ground", width=6.0, height=6.0, plane="xy",
+            "/ground",
+            width=6.0,
+            height=6.0,
+            plane="xy",
             position=(float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, scene.ground_z),
-            cell_size=0.25, section_size=1.0,
+            cell_size=0.25,
+            section_size=1.0,
         )
         self.nodes = [_MotionNodes(client, scene, i, m) for i, m in enumerate(scene.motions)]
         self.recorded = None
@@ -203,12 +228,16 @@ class SwingView:
         with gui.add_folder("Playback"):
             self.buttons = gui.add_button_group("Playback", ("Play", "Pause"))
             self.buttons.on_click(self._on_button)
-            self.time = gui.add_slider("Time (s)", min=0.0, max=round(self.scene.t_end, 3), step=0.001, initial_value=0.0)
+            self.time = gui.add_slider(
+                "Time (s)", min=0.0, max=round(self.scene.t_end, 3), step=0.001, initial_value=0.0
+            )
             self.time.on_update(lambda _: self.show(self.time.value))
             self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=DEFAULT_SPEED)
             self.loop = gui.add_checkbox("Loop", initial_value=True)
         with gui.add_folder("Show"):
-            self.layout = gui.add_dropdown("Layout", ("overlay", "side by side"), initial_value="overlay")
+            self.layout = gui.add_dropdown(
+                "Layout", ("overlay", "side by side"), initial_value="overlay"
+            )
             self.layout.on_update(lambda _: self._apply_layout())
             self.toggles = []
             for nodes in self.nodes:
@@ -217,21 +246,28 @@ class SwingView:
                 self.toggles.append(box)
             self.show_trace = gui.add_checkbox("Head trace (colour = speed)", initial_value=True)
             self.show_trace.on_update(lambda _: self._apply_layout())
-            self.show_recorded = gui.add_checkbox("Recorded points", initial_value=True, disabled=self.recorded is None)
+            self.show_recorded = gui.add_checkbox(
+                "Recorded points", initial_value=True, disabled=self.recorded is None
+            )
             self.show_recorded.on_update(lambda _: self._apply_layout())
             self.show_plane = gui.add_checkbox("Swing plane", initial_value=True)
             self.show_plane.on_update(lambda _: self._apply_layout())
         t_end = self.scene.t_end
         self.plots: list[_TimePlot] = []
         for m in self.scene.motions:
-            with gui.add_folder(f"{m.label}: torques and speeds", expand_by_default=m is self.scene.motions[0]):
+            with gui.add_folder(
+                f"{m.label}: torques and speeds", expand_by_default=m is self.scene.motions[0]
+            ):
                 torques = [
                     ("shoulder τ_s (N m)", m.torques["tau_s"], "#e0781e"),
                     ("arm τ_a (N m)", m.torques["tau_a"], "#1e50e6"),
                     ("wrist τ_w (N m)", m.torques["tau_w"], "#14aa3c"),
                 ]
                 self.plots.append(_TimePlot(self.client, m, f"{m.label} torques", torques, t_end))
-                speeds = [("club head (m/s)", m.head_speed, "#d01414"), ("wrist (m/s)", m.wrist_speed, "#555555")]
+                speeds = [
+                    ("club head (m/s)", m.head_speed, "#d01414"),
+                    ("wrist (m/s)", m.wrist_speed, "#555555"),
+                ]
                 self.plots.append(_TimePlot(self.client, m, f"{m.label} speeds", speeds, t_end))
 
     def _on_button(self, event: viser.GuiEvent) -> None:
@@ -261,7 +297,9 @@ class SwingView:
         if self.recorded is not None and self.recorded.visible:
             pts += [p for p in self.scene.recorded.values() if len(p)]
         if not pts:
-            pts = [m.points.reshape(-1, 3) for m in self.scene.motions] + list(self.scene.recorded.values())
+            pts = [m.points.reshape(-1, 3) for m in self.scene.motions] + list(
+                self.scene.recorded.values()
+            )
         return np.concatenate([p for p in pts if len(p)], axis=0)
 
     def _view_direction(self) -> np.ndarray:
@@ -289,7 +327,9 @@ class SwingView:
         local = points @ basis.T
         lo, hi = local.min(axis=0), local.max(axis=0)
         centre = ((lo + hi) / 2) @ basis
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        corners = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
         rel = corners - (lo + hi) / 2
         fov = float(camera.fov) if camera.fov > 0 else np.radians(75.0)  # vertical, radians
         width = camera.image_width if camera.image_height > 0 else 0
@@ -303,11 +343,13 @@ class SwingView:
         # With the camera D back along the view and moved s = w D tan_h to the right, a corner
         # (a right, b up, c farther than the centre) lands at u = (a - s) / ((D + c) tan_h) and
         # v = b / ((D + c) tan_v); it fits when -1 <= u <= 1 - 2w and |v| <= 1.
-        need = np.concatenate([
-            a / ((1 - w) * tan_h) - (1 - 2 * w) * c / (1 - w),
-            -a / ((1 - w) * tan_h) - c / (1 - w),
-            np.abs(b) / tan_v - c,
-        ])
+        need = np.concatenate(
+            [
+                a / ((1 - w) * tan_h) - (1 - 2 * w) * c / (1 - w),
+                -a / ((1 - w) * tan_h) - c / (1 - w),
+                np.abs(b) / tan_v - c,
+            ]
+        )
         distance = max(float(need.max()), 0.5)
         target = centre + basis[0] * (w * distance * tan_h)
         camera.up_direction = (0.0, 0.0, 1.0)
@@ -331,7 +373,9 @@ class SwingView:
             # kept across unrelated toggles (trace, plane).
             points = self.shown_points()
             box = (points.min(axis=0), points.max(axis=0))
-            if self._framed is None or not (np.allclose(box[0], self._framed[0]) and np.allclose(box[1], self._framed[1])):
+            if self._framed is None or not (
+                np.allclose(box[0], self._framed[0]) and np.allclose(box[1], self._framed[1])
+            ):
                 self._frame_camera(points)
                 self._framed = box
 
@@ -363,4 +407,6 @@ class SwingView:
 
     def head_position(self, index: int = 0) -> np.ndarray:
         """Where motion ``index``'s club head is drawn now (lab, without the layout offset)."""
-        return np.array(self.nodes[index].head.position, dtype=float)  # a copy: viser updates its array in place
+        return np.array(
+            self.nodes[index].head.position, dtype=float
+        )  # a copy: viser updates its array in place

@@ -33,7 +33,10 @@ def main() -> None:
     args = ap.parse_args()
     model, params = preset(args.golfer)
     rec = synthesize(model, params, noise_mm=3.0, seed=1)
-    start = {**params, **{k: params[k] * (1.0 + 0.2 * (-1) ** i) for i, k in enumerate(VECTOR_NAMES)}}
+    start = {
+        **params,
+        **{k: params[k] * (1.0 + 0.2 * (-1) ** i) for i, k in enumerate(VECTOR_NAMES)},
+    }
 
     t0 = time.perf_counter()
     fit(rec, model, start=start)
@@ -50,16 +53,27 @@ def main() -> None:
         searches.append((time.perf_counter() - t, o.n_simulations))
     fit_s, fit_n = min(fits)
     search_s, search_n = min(searches)
-    out = {"golfer": args.golfer, "cold_first_pair_s": cold,
-           "fit_s": fit_s, "fit_simulations": fit_n, "fit_target_s": FIT_TARGET_S,
-           "search_s": search_s, "search_simulations": search_n, "search_target_s": SEARCH_TARGET_S}
+    out = {
+        "golfer": args.golfer,
+        "cold_first_pair_s": cold,
+        "fit_s": fit_s,
+        "fit_simulations": fit_n,
+        "fit_target_s": FIT_TARGET_S,
+        "search_s": search_s,
+        "search_simulations": search_n,
+        "search_target_s": SEARCH_TARGET_S,
+    }
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"fit     {fit_s:6.2f} s  {fit_n:6d} simulations  (target {FIT_TARGET_S} s)"
-              f"{'' if fit_s <= FIT_TARGET_S else '  OVER'}")
-        print(f"search  {search_s:6.2f} s  {search_n:6d} simulations  (target {SEARCH_TARGET_S} s)"
-              f"{'' if search_s <= SEARCH_TARGET_S else '  OVER'}")
+        print(
+            f"fit     {fit_s:6.2f} s  {fit_n:6d} simulations  (target {FIT_TARGET_S} s)"
+            f"{'' if fit_s <= FIT_TARGET_S else '  OVER'}"
+        )
+        print(
+            f"search  {search_s:6.2f} s  {search_n:6d} simulations  (target {SEARCH_TARGET_S} s)"
+            f"{'' if search_s <= SEARCH_TARGET_S else '  OVER'}"
+        )
         print(f"first (cold) fit + search: {cold:.2f} s")
 
 

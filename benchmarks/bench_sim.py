@@ -24,18 +24,32 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import numba  # noqa: E402
+import numba
 
-from sim.integrate import S_STATUS, S_V_IMPACT, STATUS_OK, integrate_batch  # noqa: E402
-from sim.models import get_model  # noqa: E402
-from sim.presets import preset  # noqa: E402
-from sim.reference import reference_swing  # noqa: E402
-from sim.simulate import STEP  # noqa: E402
+from sim.integrate import S_STATUS, S_V_IMPACT, STATUS_OK, integrate_batch
+from sim.models import get_model
+from sim.presets import preset
+from sim.reference import reference_swing
+from sim.simulate import STEP
 
 MODEL = "shoulder-arm-club"
 SIZES = (1, 100, 1_000, 10_000)
-VARIED = ("tau_smx", "tau_amx", "tau_wmx", "tau_s2", "tau_a1", "tau_a2", "t_s", "t_a", "t_w",
-          "z2", "z5", "theta_s0", "theta_arm0", "theta_grip0")
+VARIED = (
+    "tau_smx",
+    "tau_amx",
+    "tau_wmx",
+    "tau_s2",
+    "tau_a1",
+    "tau_a2",
+    "t_s",
+    "t_a",
+    "t_w",
+    "z2",
+    "z5",
+    "theta_s0",
+    "theta_arm0",
+    "theta_grip0",
+)
 
 
 def varied_rows(n: int, seed: int = 2024) -> np.ndarray:
@@ -78,8 +92,12 @@ def run(check: int) -> dict:
     t_one = best_time(lambda: integrate_batch(row[None, :], STEP), min_total=0.5)
     per_swing_10k = out["batches"][-1]["seconds"] / SIZES[-1]
     out["solve_ivp"] = {
-        "method": "DOP853", "rtol": 1e-8, "seconds_per_swing": t_ivp, "swings_per_s": 1 / t_ivp,
-        "speedup_single_swing": t_ivp / t_one, "speedup_batch_10000": t_ivp / per_swing_10k,
+        "method": "DOP853",
+        "rtol": 1e-8,
+        "seconds_per_swing": t_ivp,
+        "swings_per_s": 1 / t_ivp,
+        "speedup_single_swing": t_ivp / t_one,
+        "speedup_batch_10000": t_ivp / per_swing_10k,
     }
 
     summary, _, _ = integrate_batch(rows, STEP)
@@ -90,30 +108,38 @@ def run(check: int) -> dict:
         ref = reference_swing(rows[i], rtol=1e-10)
         errors.append(abs(summary[i, S_V_IMPACT] - ref.impact_speed))
     out["accuracy"] = {
-        "reference": "DOP853 rtol 1e-10", "checked": len(pick), "reached_ball": int(ok.sum()),
-        "batch": len(rows), "max_impact_speed_error_m_s": float(np.max(errors)),
+        "reference": "DOP853 rtol 1e-10",
+        "checked": len(pick),
+        "reached_ball": int(ok.sum()),
+        "batch": len(rows),
+        "max_impact_speed_error_m_s": float(np.max(errors)),
         "mean_impact_speed_error_m_s": float(np.mean(errors)),
     }
     return out
 
 
 def table(result: dict) -> str:
-    lines = [f"{result['model']}, RK4 h = {result['step_s'] * 1e3:g} ms, "
-             f"{result['threads']} thread(s)",
-             f"{'swings':>8} {'seconds':>10} {'swings/s':>12}"]
+    lines = [
+        f"{result['model']}, RK4 h = {result['step_s'] * 1e3:g} ms, {result['threads']} thread(s)",
+        f"{'swings':>8} {'seconds':>10} {'swings/s':>12}",
+    ]
     for b in result["batches"]:
         lines.append(f"{b['swings']:>8} {b['seconds']:>10.5f} {b['swings_per_s']:>12,.0f}")
     ivp = result["solve_ivp"]
-    lines.append(f"solve_ivp {ivp['method']} rtol {ivp['rtol']:g}: "
-                 f"{ivp['seconds_per_swing'] * 1e3:.2f} ms per swing "
-                 f"({ivp['swings_per_s']:,.0f} swings/s); the batch simulator is "
-                 f"{ivp['speedup_single_swing']:,.0f}x faster for one swing, "
-                 f"{ivp['speedup_batch_10000']:,.0f}x per swing in a batch of 10 000")
+    lines.append(
+        f"solve_ivp {ivp['method']} rtol {ivp['rtol']:g}: "
+        f"{ivp['seconds_per_swing'] * 1e3:.2f} ms per swing "
+        f"({ivp['swings_per_s']:,.0f} swings/s); the batch simulator is "
+        f"{ivp['speedup_single_swing']:,.0f}x faster for one swing, "
+        f"{ivp['speedup_batch_10000']:,.0f}x per swing in a batch of 10 000"
+    )
     acc = result["accuracy"]
-    lines.append(f"impact speed vs {acc['reference']} on {acc['checked']} of {acc['batch']} "
-                 f"swings: max error {acc['max_impact_speed_error_m_s']:.2e} m/s, mean "
-                 f"{acc['mean_impact_speed_error_m_s']:.2e} m/s "
-                 f"({acc['reached_ball']} of {acc['batch']} reached the ball)")
+    lines.append(
+        f"impact speed vs {acc['reference']} on {acc['checked']} of {acc['batch']} "
+        f"swings: max error {acc['max_impact_speed_error_m_s']:.2e} m/s, mean "
+        f"{acc['mean_impact_speed_error_m_s']:.2e} m/s "
+        f"({acc['reached_ball']} of {acc['batch']} reached the ball)"
+    )
     return "\n".join(lines)
 
 
@@ -121,8 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--threads", type=int, help="numba threads (default: all cores)")
-    parser.add_argument("--check", type=int, default=50,
-                        help="swings checked against the reference")
+    parser.add_argument(
+        "--check", type=int, default=50, help="swings checked against the reference"
+    )
     args = parser.parse_args(argv)
     if args.threads:
         numba.set_num_threads(args.threads)

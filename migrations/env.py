@@ -44,7 +44,9 @@ def _run(connection) -> None:
         connection.commit()
     try:
         # render_as_batch lets later migrations alter columns on SQLite (copy-and-move).
-        context.configure(connection=connection, target_metadata=target_metadata, render_as_batch=True)
+        context.configure(
+            connection=connection, target_metadata=target_metadata, render_as_batch=True
+        )
         with context.begin_transaction():
             context.run_migrations()
         connection.commit()

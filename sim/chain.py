@@ -45,12 +45,29 @@ MAX_BODIES = 4
 BODY = 6
 B_M, B_I, B_CY, B_CZ, B_LY, B_LZ = range(BODY)
 JOINT = 16
-(J_QLIM, J_CSTOP, J_DSTOP, J_CSPR, J_DSPR, J_QREST,
- J_C0, J_C1, J_C2, J_CAP, J_A, J_LAM, J_TSW, J_S, J_T2, J_IRAMP) = range(JOINT)
+(
+    J_QLIM,
+    J_CSTOP,
+    J_DSTOP,
+    J_CSPR,
+    J_DSPR,
+    J_QREST,
+    J_C0,
+    J_C1,
+    J_C2,
+    J_CAP,
+    J_A,
+    J_LAM,
+    J_TSW,
+    J_S,
+    J_T2,
+    J_IRAMP,
+) = range(JOINT)
 J_BASE = BODY * MAX_BODIES
 G_BASE = J_BASE + JOINT * MAX_BODIES
 (G_NB, G_GE, G_KD, G_FY, G_FZ, G_YBALL, G_Q0, _G_Q1, _G_Q2, _G_Q3, G_TMAX, G_JREL) = range(
-    G_BASE, G_BASE + 12)
+    G_BASE, G_BASE + 12
+)
 ROW = G_BASE + 12
 
 # Per-swing constants derived once from the row.
@@ -69,14 +86,14 @@ C_SIZE = 44
 LANES = 16
 
 # Rows of a lane block, each LANES floats.  Per-swing constants (see load_lane):
-L_DG = 0                     # diagonal of M
-L_P = L_DG + MAX_BODIES      # P_kl at 4 k + l
-L_X = L_P + 16               # X_kl at 4 k + l
-L_GY = L_X + 16              # g cos φ b_k, y and z
+L_DG = 0  # diagonal of M
+L_P = L_DG + MAX_BODIES  # P_kl at 4 k + l
+L_X = L_P + 16  # X_kl at 4 k + l
+L_GY = L_X + 16  # g cos φ b_k, y and z
 L_GZ = L_GY + MAX_BODIES
-L_EY = L_GZ + MAX_BODIES     # body-frame lever toward the face (see _lever)
+L_EY = L_GZ + MAX_BODIES  # body-frame lever toward the face (see _lever)
 L_EZ = L_EY + MAX_BODIES
-L_QLIM = L_EZ + MAX_BODIES   # per joint: stop, spring and torque-law coefficients
+L_QLIM = L_EZ + MAX_BODIES  # per joint: stop, spring and torque-law coefficients
 L_CSTOP = L_QLIM + MAX_BODIES
 L_DSTOP = L_CSTOP + MAX_BODIES
 L_CSPR = L_DSTOP + MAX_BODIES
@@ -159,8 +176,31 @@ def _tanh(x: float) -> float:
     rounding error by 256: |error| < 1e-13.  Beyond |x| = 20, tanh is ±1 in double precision.
     """
     r = min(max(x, -20.0), 20.0) * (2.0 / 256.0)
-    e = 1.0 + r * (1.0 + r * (1.0 / 2 + r * (1.0 / 6 + r * (1.0 / 24 + r * (1.0 / 120 + r * (
-        1.0 / 720 + r * (1.0 / 5040 + r * (1.0 / 40320 + r * (1.0 / 362880 + r / 3628800)))))))))
+    e = 1.0 + r * (
+        1.0
+        + r
+        * (
+            1.0 / 2
+            + r
+            * (
+                1.0 / 6
+                + r
+                * (
+                    1.0 / 24
+                    + r
+                    * (
+                        1.0 / 120
+                        + r
+                        * (
+                            1.0 / 720
+                            + r
+                            * (1.0 / 5040 + r * (1.0 / 40320 + r * (1.0 / 362880 + r / 3628800)))
+                        )
+                    )
+                )
+            )
+        )
+    )
     for _ in range(8):
         e *= e
     return (e - 1.0) / (e + 1.0)
@@ -181,10 +221,18 @@ def driving_torque(row: np.ndarray, j: int, t: float) -> float:
     switch, and section 3's shoulder, arm and wrist torques with their late slopes.
     """
     o = J_BASE + JOINT * j
-    return _torque_law(t, row[o + J_C0], row[o + J_C1], row[o + J_C2], row[o + J_CAP],
-                       row[o + J_A], row[o + J_LAM], row[o + J_TSW], row[o + J_S], row[o + J_T2])
-
-
+    return _torque_law(
+        t,
+        row[o + J_C0],
+        row[o + J_C1],
+        row[o + J_C2],
+        row[o + J_CAP],
+        row[o + J_A],
+        row[o + J_LAM],
+        row[o + J_TSW],
+        row[o + J_S],
+        row[o + J_T2],
+    )
 
 
 @njit(inline="always")
@@ -281,11 +329,24 @@ def load_lane(row: np.ndarray, w: np.ndarray, i: int) -> None:
             w[at(L_P + 4 * k + l, i)] = c[C_P + 4 * k + l] if real and l < nb else 0.0
             w[at(L_X + 4 * k + l, i)] = c[C_X + 4 * k + l] if real and l < nb else 0.0
         o = J_BASE + JOINT * k
-        for lane_row, col in ((L_QLIM, J_QLIM), (L_CSTOP, J_CSTOP), (L_DSTOP, J_DSTOP),
-                              (L_CSPR, J_CSPR), (L_DSPR, J_DSPR), (L_QREST, J_QREST),
-                              (L_TC0, J_C0), (L_TC1, J_C1), (L_TC2, J_C2), (L_TCAP, J_CAP),
-                              (L_TA, J_A), (L_TLAM, J_LAM), (L_TSW, J_TSW), (L_TS, J_S),
-                              (L_TT2, J_T2), (L_IRAMP, J_IRAMP)):
+        for lane_row, col in (
+            (L_QLIM, J_QLIM),
+            (L_CSTOP, J_CSTOP),
+            (L_DSTOP, J_DSTOP),
+            (L_CSPR, J_CSPR),
+            (L_DSPR, J_DSPR),
+            (L_QREST, J_QREST),
+            (L_TC0, J_C0),
+            (L_TC1, J_C1),
+            (L_TC2, J_C2),
+            (L_TCAP, J_CAP),
+            (L_TA, J_A),
+            (L_TLAM, J_LAM),
+            (L_TSW, J_TSW),
+            (L_TS, J_S),
+            (L_TT2, J_T2),
+            (L_IRAMP, J_IRAMP),
+        ):
             w[at(lane_row + k, i)] = row[o + col] if real else 0.0
         if not real:
             w[at(L_QLIM + k, i)] = -np.inf
@@ -309,9 +370,17 @@ def lane_driving_torques(w: np.ndarray, t: float) -> None:
     for i in range(LANES):
         for j in range(MAX_BODIES):
             w[at(L_TAU + j, i)] = _torque_law(
-                t, w[at(L_TC0 + j, i)], w[at(L_TC1 + j, i)], w[at(L_TC2 + j, i)],
-                w[at(L_TCAP + j, i)], w[at(L_TA + j, i)], w[at(L_TLAM + j, i)],
-                w[at(L_TSW + j, i)], w[at(L_TS + j, i)], w[at(L_TT2 + j, i)])
+                t,
+                w[at(L_TC0 + j, i)],
+                w[at(L_TC1 + j, i)],
+                w[at(L_TC2 + j, i)],
+                w[at(L_TCAP + j, i)],
+                w[at(L_TA + j, i)],
+                w[at(L_TLAM + j, i)],
+                w[at(L_TSW + j, i)],
+                w[at(L_TS + j, i)],
+                w[at(L_TT2 + j, i)],
+            )
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -325,8 +394,9 @@ def lane_accelerations(w: np.ndarray) -> None:
     for i in range(LANES):
         for k in range(MAX_BODIES):
             w[at(L_M + 5 * k, i)] = w[at(L_DG + k, i)]
-            w[at(L_Q + k, i)] = -(w[at(L_C + k, i)] * w[at(L_GY + k, i)]
-                                   - w[at(L_S + k, i)] * w[at(L_GZ + k, i)])
+            w[at(L_Q + k, i)] = -(
+                w[at(L_C + k, i)] * w[at(L_GY + k, i)] - w[at(L_S + k, i)] * w[at(L_GZ + k, i)]
+            )
         for k in range(MAX_BODIES):
             ck, sk = w[at(L_C + k, i)], w[at(L_S + k, i)]
             for l in range(k + 1, MAX_BODIES):
@@ -345,11 +415,18 @@ def lane_accelerations(w: np.ndarray) -> None:
             th_j, om_j = w[at(L_TH + j, i)], w[at(L_OM + j, i)]
             q = th_j - prev_th
             qd = om_j - prev_om
-            tau = (w[at(L_TAU + j, i)]
-                   + _stop(w[at(L_QLIM + j, i)] - q, qd, w[at(L_CSTOP + j, i)],
-                           w[at(L_DSTOP + j, i)], w[at(L_IRAMP + j, i)])
-                   - w[at(L_CSPR + j, i)] * (q - w[at(L_QREST + j, i)])
-                   - w[at(L_DSPR + j, i)] * qd)
+            tau = (
+                w[at(L_TAU + j, i)]
+                + _stop(
+                    w[at(L_QLIM + j, i)] - q,
+                    qd,
+                    w[at(L_CSTOP + j, i)],
+                    w[at(L_DSTOP + j, i)],
+                    w[at(L_IRAMP + j, i)],
+                )
+                - w[at(L_CSPR + j, i)] * (q - w[at(L_QREST + j, i)])
+                - w[at(L_DSPR + j, i)] * qd
+            )
             w[at(L_Q + j, i)] += tau
             if j > 0:
                 w[at(L_Q + j - 1, i)] -= tau
@@ -375,8 +452,11 @@ def lane_accelerations(w: np.ndarray) -> None:
             for l in range(k, MAX_BODIES):
                 a = w[at(L_M + 4 * k + l, i)]
                 for r in range(k):
-                    a -= (w[at(L_M + 4 * r + k, i)] * w[at(L_M + 5 * r, i)]
-                          * w[at(L_M + 4 * r + l, i)])
+                    a -= (
+                        w[at(L_M + 4 * r + k, i)]
+                        * w[at(L_M + 5 * r, i)]
+                        * w[at(L_M + 4 * r + l, i)]
+                    )
                 w[at(L_M + 4 * k + l, i)] = 1.0 / a if l == k else a
         # Uᵀ y = Q with 1/D_k y_k in L_AL, then U θ̈ = D⁻¹ y.
         for k in range(MAX_BODIES):
@@ -401,8 +481,9 @@ def swing_block(row: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def accelerations(w: np.ndarray, t: float, th: np.ndarray, om: np.ndarray,
-                  alpha: np.ndarray) -> None:
+def accelerations(
+    w: np.ndarray, t: float, th: np.ndarray, om: np.ndarray, alpha: np.ndarray
+) -> None:
     """θ̈ of one swing at (t, θ, ω) (one entry per body), for solvers that take one state at a time.
 
     ``w`` is the swing's :func:`swing_block`; lane 0 is evaluated (the other lanes ride along

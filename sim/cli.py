@@ -13,7 +13,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 import typer
@@ -22,7 +22,7 @@ from sim.cli_coach import register as register_coaching_commands
 from sim.models import ParameterError, get_model
 from sim.presets import PRESETS, preset
 from sim.recording import RecordingError
-from sim.release import printed_phase1, phase1, simulated_release
+from sim.release import phase1, printed_phase1, simulated_release
 from sim.scaling import scale as scale_params
 from sim.simulate import simulate as simulate_swing
 from sim.simulate import simulate_batch
@@ -106,7 +106,8 @@ def setup(preset_name: str, sets: list[str], scale: float | None) -> tuple[str, 
         if name not in spec.parameters:
             raise ParameterError(
                 f"unknown parameter {name!r} for model {model!r} "
-                f"(known: {', '.join(sorted(spec.parameters))})")
+                f"(known: {', '.join(sorted(spec.parameters))})"
+            )
         params[name] = _number("--set", name, text)
     if scale is not None:
         scaled = scale_params(model, params, scale)
@@ -124,8 +125,8 @@ JsonOption = typer.Option(False, "--json", help="machine-readable output on stdo
 def simulate(
     preset_name: str = PresetOption,
     sets: list[str] = SetOption,
-    scale: Optional[float] = typer.Option(None, "--scale", help="length factor L (section 4)"),
-    sample: Optional[float] = typer.Option(None, "--sample", help="history sampling interval, s"),
+    scale: float | None = typer.Option(None, "--scale", help="length factor L (section 4)"),
+    sample: float | None = typer.Option(None, "--sample", help="history sampling interval, s"),
     as_json: bool = JsonOption,
 ) -> None:
     """Simulate one swing: impact speed and time, release, peak speed (and histories)."""
@@ -142,11 +143,17 @@ def simulate(
             typer.echo(f"{preset_name}: the club head never reached the ball")
             return
         typer.echo(f"{preset_name} ({model})")
-        typer.echo(f"  impact speed   {result.impact_speed:8.3f} m/s at t = {result.impact_time:.4f} s")
-        typer.echo(f"  maximum speed  {result.max_speed:8.3f} m/s at t = {result.max_speed_time:.4f} s")
+        typer.echo(
+            f"  impact speed   {result.impact_speed:8.3f} m/s at t = {result.impact_time:.4f} s"
+        )
+        typer.echo(
+            f"  maximum speed  {result.max_speed:8.3f} m/s at t = {result.max_speed_time:.4f} s"
+        )
         typer.echo(f"  release        t = {result.release_time:.4f} s")
         if sample is not None:
-            typer.echo(f"  history        {len(result.history['t'])} samples every {sample} s (use --json)")
+            typer.echo(
+                f"  history        {len(result.history['t'])} samples every {sample} s (use --json)"
+            )
 
     emit(payload, as_json, human)
 
@@ -161,21 +168,43 @@ def release(
     """Section 1: the natural-release angle for step and ramp hub torques, closed form and simulated."""
     model, params = setup(preset_name, sets, None)
     if model != "arm-club":
-        fail(f"release analysis needs an arm-club preset (lampsas, lampsas-2b), not {preset_name!r}")
+        fail(
+            f"release analysis needs an arm-club preset (lampsas, lampsas-2b), not {preset_name!r}"
+        )
     printed = printed_phase1()
-    own = phase1(params["z2"], params["z4"] - params["z2"], params["theta_w0"], params["I_a"],
-                 params["M_a"], params["z1"], params["I_c"], params["M_c"])
+    own = phase1(
+        params["z2"],
+        params["z4"] - params["z2"],
+        params["theta_w0"],
+        params["I_a"],
+        params["M_a"],
+        params["z1"],
+        params["I_c"],
+        params["M_c"],
+    )
     payload = {
         "theta_rel_step": printed.theta_release_step(),
         "theta_rel_ramp": printed.theta_release_ramp(),
-        "printed_geometry": {"r": printed.r, "l": printed.l, "gamma": printed.gamma,
-                             "I_e": printed.I_e},
-        "table_geometry": {"r": own.r, "l": own.l, "gamma": own.gamma, "I_e": own.I_e,
-                           "theta_rel_step": own.theta_release_step(),
-                           "theta_rel_ramp": own.theta_release_ramp()},
+        "printed_geometry": {
+            "r": printed.r,
+            "l": printed.l,
+            "gamma": printed.gamma,
+            "I_e": printed.I_e,
+        },
+        "table_geometry": {
+            "r": own.r,
+            "l": own.l,
+            "gamma": own.gamma,
+            "I_e": own.I_e,
+            "theta_rel_step": own.theta_release_step(),
+            "theta_rel_ramp": own.theta_release_ramp(),
+        },
         "simulated": {
-            geometry: {"l": l, "theta_rel_step": simulated_release(l, "step"),
-                       "theta_rel_ramp": simulated_release(l, "ramp")}
+            geometry: {
+                "l": l,
+                "theta_rel_step": simulated_release(l, "step"),
+                "theta_rel_ramp": simulated_release(l, "ramp"),
+            }
             for geometry, l in (("printed", printed.l), ("table", own.l))
         },
     }
@@ -183,11 +212,17 @@ def release(
     def human() -> None:
         sim = payload["simulated"]
         typer.echo("natural release angle θ_rel (rad)      step     ramp")
-        typer.echo(f"  closed form, printed geometry      {payload['theta_rel_step']:.4f}   {payload['theta_rel_ramp']:.4f}")
-        typer.echo(f"  closed form, table geometry        {own.theta_release_step():.4f}   {own.theta_release_ramp():.4f}")
+        typer.echo(
+            f"  closed form, printed geometry      {payload['theta_rel_step']:.4f}   {payload['theta_rel_ramp']:.4f}"
+        )
+        typer.echo(
+            f"  closed form, table geometry        {own.theta_release_step():.4f}   {own.theta_release_ramp():.4f}"
+        )
         for geometry in ("printed", "table"):
             g = sim[geometry]
-            typer.echo(f"  simulated, near-rigid stop, l={g['l']:.3f}  {g['theta_rel_step']:.4f}   {g['theta_rel_ramp']:.4f}")
+            typer.echo(
+                f"  simulated, near-rigid stop, l={g['l']:.3f}  {g['theta_rel_step']:.4f}   {g['theta_rel_ramp']:.4f}"
+            )
 
     emit(payload, as_json, human)
 
@@ -235,24 +270,35 @@ def sweep(
     speeds = np.where(batch.ok, batch.impact_speed, np.nan)
     best = int(np.nanargmax(speeds)) if np.isfinite(speeds).any() else None
     payload = {
-        "preset": preset_name, "model": model, "n": n, "seed": seed,
+        "preset": preset_name,
+        "model": model,
+        "n": n,
+        "seed": seed,
         "vary": {k: list(v) for k, v in ranges.items()},
         "impact_speed": speeds.tolist(),
         "parameters": {k: table[k].tolist() for k in ranges},
         "reached_ball": int(batch.ok.sum()),
-        "best": None if best is None else {
-            "index": best, "impact_speed": float(speeds[best]),
-            "parameters": {k: float(table[k][best]) for k in ranges}},
+        "best": None
+        if best is None
+        else {
+            "index": best,
+            "impact_speed": float(speeds[best]),
+            "parameters": {k: float(table[k][best]) for k in ranges},
+        },
         "wall_time_s": elapsed,
     }
 
     def human() -> None:
-        typer.echo(f"{n} swings of {preset_name} in {elapsed:.3f} s ({n / elapsed:,.0f} swings/s); "
-                   f"{payload['reached_ball']} reached the ball")
+        typer.echo(
+            f"{n} swings of {preset_name} in {elapsed:.3f} s ({n / elapsed:,.0f} swings/s); "
+            f"{payload['reached_ball']} reached the ball"
+        )
         if best is not None:
             finite = speeds[np.isfinite(speeds)]
-            typer.echo(f"  impact speed: min {finite.min():.2f}, median {np.median(finite):.2f}, "
-                       f"max {finite.max():.2f} m/s")
+            typer.echo(
+                f"  impact speed: min {finite.min():.2f}, median {np.median(finite):.2f}, "
+                f"max {finite.max():.2f} m/s"
+            )
             values = ", ".join(f"{k}={v:.5g}" for k, v in payload["best"]["parameters"].items())
             typer.echo(f"  best: {values}")
 

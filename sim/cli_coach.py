@@ -12,15 +12,15 @@ import json
 import sys
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Optional
 
 import typer
 
 from sim.progress import Progress, ProgressCallback
 from sim.recording import Recording, RecordingError
 
-MODEL_OPTION = typer.Option("shoulder-arm-club", "--model", "-m",
-                            help="shoulder-arm-club, arm-club-flex or arm-club")
+MODEL_OPTION = typer.Option(
+    "shoulder-arm-club", "--model", "-m", help="shoulder-arm-club, arm-club-flex or arm-club"
+)
 
 
 @contextlib.contextmanager
@@ -30,11 +30,18 @@ def progress_bar(what: str) -> Iterator[ProgressCallback | None]:
         yield None
         return
     from rich.console import Console
-    from rich.progress import BarColumn, Progress as Bar, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+    from rich.progress import Progress as Bar
 
-    with Bar(TextColumn(what), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-             TextColumn("{task.description}"), TimeElapsedColumn(),
-             console=Console(stderr=True), transient=True) as bar:
+    with Bar(
+        TextColumn(what),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TextColumn("{task.description}"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    ) as bar:
         task = bar.add_task("", total=1.0)
 
         def update(p: Progress) -> None:
@@ -68,18 +75,21 @@ def register(app: typer.Typer) -> None:
         from sim.synth import synthesize
 
         model, params = setup(preset_name, sets, None)
-        typer.echo(synthesize(model, params, noise_mm=noise_mm, seed=seed,
-                              shoulder=shoulder).to_csv(), nl=False)
+        typer.echo(
+            synthesize(model, params, noise_mm=noise_mm, seed=seed, shoulder=shoulder).to_csv(),
+            nl=False,
+        )
 
     @app.command()
     @input_errors
     def fit(
         recording: Path = typer.Argument(..., help="swing recording, CSV (or .json)"),
         model: str = MODEL_OPTION,
-        preset_name: Optional[str] = typer.Option(None, "--preset", "-p",
-                                                  help="start from a preset's parameters"),
+        preset_name: str | None = typer.Option(
+            None, "--preset", "-p", help="start from a preset's parameters"
+        ),
         sets: list[str] = SetOption,
-        time_budget: Optional[float] = typer.Option(None, "--time-budget", help="seconds"),
+        time_budget: float | None = typer.Option(None, "--time-budget", help="seconds"),
         as_json: bool = JsonOption,
     ) -> None:
         """Fit a swing model to a recording (sections 2(c), 3(a))."""
@@ -98,25 +108,29 @@ def register(app: typer.Typer) -> None:
         payload = result.to_dict()
 
         def human() -> None:
-            typer.echo(f"{result.model}: impact speed {result.impact_speed:.2f} m/s, RMS residual "
-                       f"{result.rms_residual_mm:.2f} mm, {result.n_simulations} simulations, "
-                       f"{result.wall_time_s:.1f} s{' (stopped early)' if result.stopped_early else ''}")
+            typer.echo(
+                f"{result.model}: impact speed {result.impact_speed:.2f} m/s, RMS residual "
+                f"{result.rms_residual_mm:.2f} mm, {result.n_simulations} simulations, "
+                f"{result.wall_time_s:.1f} s{' (stopped early)' if result.stopped_early else ''}"
+            )
             for name in result.free:
                 sigma = result.uncertainties[name]
                 flag = " *" if name in result.poorly_identified else ""
-                typer.echo(f"  {name:12s} {result.parameters[name]:12.5g}  ± "
-                           f"{'-' if sigma is None else f'{sigma:.3g}'}{flag}")
+                typer.echo(
+                    f"  {name:12s} {result.parameters[name]:12.5g}  ± "
+                    f"{'-' if sigma is None else f'{sigma:.3g}'}{flag}"
+                )
 
         emit(payload, as_json, human)
 
     @app.command()
     @input_errors
     def optimize(
-        preset_name: Optional[str] = typer.Option(None, "--preset", "-p", help="a preset golfer"),
-        from_fit: Optional[Path] = typer.Option(None, "--from", help="a fit's JSON output"),
+        preset_name: str | None = typer.Option(None, "--preset", "-p", help="a preset golfer"),
+        from_fit: Path | None = typer.Option(None, "--from", help="a fit's JSON output"),
         sets: list[str] = SetOption,
         free: str = typer.Option("paper", "--free", help="paper (tau_a1, t_w) or timing"),
-        time_budget: Optional[float] = typer.Option(None, "--time-budget", help="seconds"),
+        time_budget: float | None = typer.Option(None, "--time-budget", help="seconds"),
         as_json: bool = JsonOption,
     ) -> None:
         """Near-optimal swing: maximise the impact speed over the control parameters."""
@@ -127,8 +141,10 @@ def register(app: typer.Typer) -> None:
             result = run_optimize(model, params, free=free, progress=bar, time_budget=time_budget)
 
         def human() -> None:
-            typer.echo(f"impact speed {result.impact_speed:.2f} m/s (from "
-                       f"{result.baseline_speed:.2f}): gain {result.gain_percent:+.1f} %")
+            typer.echo(
+                f"impact speed {result.impact_speed:.2f} m/s (from "
+                f"{result.baseline_speed:.2f}): gain {result.gain_percent:+.1f} %"
+            )
             for name in result.free:
                 typer.echo(f"  {name:8s} {result.parameters[name]:.5g}")
 
@@ -138,10 +154,10 @@ def register(app: typer.Typer) -> None:
     @input_errors
     def study(
         kind: str = typer.Argument(..., help="factoring, scaling or sensitivity"),
-        preset_name: Optional[str] = typer.Option(None, "--preset", "-p", help="a preset golfer"),
-        from_fit: Optional[Path] = typer.Option(None, "--from", help="a fit's JSON output"),
+        preset_name: str | None = typer.Option(None, "--preset", "-p", help="a preset golfer"),
+        from_fit: Path | None = typer.Option(None, "--from", help="a fit's JSON output"),
         sets: list[str] = SetOption,
-        time_budget: Optional[float] = typer.Option(None, "--time-budget", help="seconds"),
+        time_budget: float | None = typer.Option(None, "--time-budget", help="seconds"),
         as_json: bool = JsonOption,
     ) -> None:
         """Torque factoring (figure 16), size scaling (section 4) or sensitivities (appendix D)."""
@@ -155,8 +171,14 @@ def register(app: typer.Typer) -> None:
 
         def human() -> None:
             for row in out["rows"]:
-                typer.echo("  " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
-                                            for k, v in row.items() if k != "parameters"))
+                typer.echo(
+                    "  "
+                    + ", ".join(
+                        f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                        for k, v in row.items()
+                        if k != "parameters"
+                    )
+                )
 
         emit(out, as_json, human)
 
@@ -172,7 +194,7 @@ def _golfer(preset_name, from_fit, sets, fail, setup) -> tuple[str, dict[str, fl
         model, params = fitted["model"], dict(fitted["parameters"])
     except (json.JSONDecodeError, KeyError, TypeError) as exc:
         raise RecordingError(f"{from_fit}: not a fit's JSON output ({exc})") from None
-    from sim.cli import parse_assignments, _number
+    from sim.cli import _number, parse_assignments
 
     for name, text in parse_assignments(sets, "--set").items():
         params[name] = _number("--set", name, text)

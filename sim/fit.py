@@ -28,7 +28,14 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from sim.models import Model, ParameterError, get_model
-from sim.presets import SECTION_2B_TORQUES, TABLE_1, TABLE_3, TABLE_3_COMMON, VECTOR_NAMES, standard_man
+from sim.presets import (
+    SECTION_2B_TORQUES,
+    TABLE_1,
+    TABLE_3,
+    TABLE_3_COMMON,
+    VECTOR_NAMES,
+    standard_man,
+)
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.recording import Recording, RecordingError
 from sim.simulate import history_to_json, simulate, simulate_batch
@@ -59,10 +66,22 @@ ARM_CLUB_RANGES = {**RANGES, "tau_a1": (-2.0e4, 6.0e4, 500.0), "tau_a2": (-2.0e5
 ARM_CLUB_FREE = ("tau_a0", "tau_a1", "tau_a2", "tau_wmx", "t_w", "theta_a0", "theta_w0")
 #: Free parameters, and the well-determined ones fitted first (NOTES.md: strengths, geometry,
 #: starting angles and the wrist switch; the timing of the torque changes only loosely).
-FREE = {"shoulder-arm-club": VECTOR_NAMES, "arm-club-flex": ARM_CLUB_FREE, "arm-club": ARM_CLUB_FREE}
+FREE = {
+    "shoulder-arm-club": VECTOR_NAMES,
+    "arm-club-flex": ARM_CLUB_FREE,
+    "arm-club": ARM_CLUB_FREE,
+}
 FIRST_STAGE = {
-    "shoulder-arm-club": ("tau_smx", "tau_amx", "tau_wmx", "t_w", "z2", "z5", "theta_arm0",
-                          "theta_grip0"),
+    "shoulder-arm-club": (
+        "tau_smx",
+        "tau_amx",
+        "tau_wmx",
+        "t_w",
+        "z2",
+        "z5",
+        "theta_arm0",
+        "theta_grip0",
+    ),
     "arm-club-flex": ("tau_a0", "tau_a1", "tau_wmx", "t_w", "theta_a0", "theta_w0"),
     "arm-club": ("tau_a0", "tau_a1", "tau_wmx", "t_w", "theta_a0", "theta_w0"),
 }
@@ -154,6 +173,7 @@ def _clean(x: float) -> float | None:
 
 # --- residuals ---------------------------------------------------------------------------------
 
+
 def _angle(v: np.ndarray) -> np.ndarray:
     """θ of (y, z) vectors in the convention direction = (sin θ, −cos θ)."""
     return np.arctan2(v[..., 0], -v[..., 1])
@@ -171,8 +191,9 @@ class Residuals:
     (wrist → face centre) in mrad, the section 2(c) cost.
     """
 
-    def __init__(self, ev: Evaluator, recording: Recording, shoulder_impact: float,
-                 shoulder_weight: float) -> None:
+    def __init__(
+        self, ev: Evaluator, recording: Recording, shoulder_impact: float, shoulder_weight: float
+    ) -> None:
         self.ev = ev
         self.rec = recording
         self.positional = "shoulders" in ev.model.bodies
@@ -209,6 +230,7 @@ class Residuals:
 
 # --- the staged, restarted least-squares fit ---------------------------------------------------
 
+
 class _Problem:
     """One least-squares run over a subspace, its Jacobian by central differences in one batch."""
 
@@ -237,8 +259,14 @@ class _Problem:
         return jacobian(self.res, self.full.names, self.embed(x[None, :])[0], self.idx, self.full)
 
 
-def jacobian(res: Residuals, names: tuple[str, ...], x: np.ndarray, idx: list[int],
-             space: Space, step: float = FD_STEP) -> np.ndarray:
+def jacobian(
+    res: Residuals,
+    names: tuple[str, ...],
+    x: np.ndarray,
+    idx: list[int],
+    space: Space,
+    step: float = FD_STEP,
+) -> np.ndarray:
     """∂r/∂x_i for the columns ``idx`` by central differences, all 2n trials in one batch;
     steps are ``step`` × typical size, shortened one-sidedly at a bound."""
     n = len(idx)
@@ -256,9 +284,17 @@ def _least_squares(problem: _Problem, x0: np.ndarray, max_nfev: int) -> tuple[np
     """Bounded trust-region least squares; on budget expiry the best point seen so far."""
     sp = problem.space
     try:
-        sol = least_squares(problem.fun, np.clip(x0, sp.lower, sp.upper), jac=problem.jac,
-                            bounds=(sp.lower, sp.upper), x_scale=sp.scale, method="trf",
-                            max_nfev=max_nfev, xtol=1e-10, ftol=1e-10)
+        sol = least_squares(
+            problem.fun,
+            np.clip(x0, sp.lower, sp.upper),
+            jac=problem.jac,
+            bounds=(sp.lower, sp.upper),
+            x_scale=sp.scale,
+            method="trf",
+            max_nfev=max_nfev,
+            xtol=1e-10,
+            ftol=1e-10,
+        )
         if sol.cost <= problem.best_cost:
             return sol.x, float(sol.cost)
     except BudgetExpired:
@@ -275,15 +311,23 @@ def default_start(model: str, recording: Recording) -> dict[str, float]:
         base = standard_man()
     elif model == "arm-club-flex":
         body = TABLE_3["gmh"]
-        base = {**TABLE_3_COMMON, **body, "tau_a0": 50.0, "tau_a1": 1000.0, "tau_a2": 0.0,
-                "tau_wmx": 30.0, "t_w": 0.05}
+        base = {
+            **TABLE_3_COMMON,
+            **body,
+            "tau_a0": 50.0,
+            "tau_a1": 1000.0,
+            "tau_a2": 0.0,
+            "tau_wmx": 30.0,
+            "t_w": 0.05,
+        }
     else:
         base = {**TABLE_1, **SECTION_2B_TORQUES, "t_w": 0.05}
     return {**base, **first_frame_geometry(get_model(model), base, recording)}
 
 
-def first_frame_geometry(model: Model, params: Mapping[str, float],
-                         recording: Recording) -> dict[str, float]:
+def first_frame_geometry(
+    model: Model, params: Mapping[str, float], recording: Recording
+) -> dict[str, float]:
     """Starting angles (and, for shoulder-arm-club, arm and club lengths z2, z5) measured from
     the recording's first frame, the swing being at rest there."""
     wrist, club = recording.wrist[0], recording.club[0]
@@ -298,7 +342,8 @@ def first_frame_geometry(model: Model, params: Mapping[str, float],
     arm_v, club_v = wrist - shoulder, club - wrist
     arm = float(_angle(arm_v))
     return {
-        "z2": -float(np.hypot(*arm_v)), "z5": -float(np.hypot(*club_v)),
+        "z2": -float(np.hypot(*arm_v)),
+        "z5": -float(np.hypot(*club_v)),
         "theta_arm0": float(_wrap(np.array(arm - th_s))),
         "theta_grip0": float(_wrap(np.array(float(_angle(club_v)) - arm))),
     }
@@ -349,8 +394,7 @@ def fit(
         costs = 0.5 * (r * r).sum(axis=1)
         pick = int(np.argmin(costs))
         x_best, cost_best = (x_start, measured)[pick], float(costs[pick])
-        stages.append({"stage": "start", "cost": cost_best,
-                       "from": ("given", "first frame")[pick]})
+        stages.append({"stage": "start", "cost": cost_best, "from": ("given", "first frame")[pick]})
         tracker.report(0.02, "start chosen", cost_best)
 
         # Stage 1: the well-determined parameters, the others held at the start.
@@ -390,8 +434,13 @@ def fit(
             ev.message = f"stage 2: all parameters, start {k + 1} of {len(starts)}"
             x2, c2 = _least_squares(_Problem(res, full, s, full), s, SCOUT_NFEV)
             runs.append((c2, k, x2))
-            stages.append({"stage": f"all parameters from tau_a1 = {s[i_a1]:.0f}", "cost": c2,
-                           "n_simulations": ev.n_simulations})
+            stages.append(
+                {
+                    "stage": f"all parameters from tau_a1 = {s[i_a1]:.0f}",
+                    "cost": c2,
+                    "n_simulations": ev.n_simulations,
+                }
+            )
             tracker.report(0.35 + 0.4 * (k + 1) / len(starts), ev.message, min(c2, cost_best))
         c2, k, x2 = min(runs, key=lambda run: run[:2])
         ev.fraction, ev.message = 0.75, "stage 2: converging the best start"
@@ -419,15 +468,16 @@ def _local_minima(cost: np.ndarray, rng: np.random.Generator) -> list[int]:
     return sorted((idx[o] for o in order), key=lambda i: cost[i])
 
 
-def _uncertainties(res: Residuals, space: Space,
-                   x: np.ndarray) -> tuple[dict[str, float | None], list[str]]:
+def _uncertainties(
+    res: Residuals, space: Space, x: np.ndarray
+) -> tuple[dict[str, float | None], list[str]]:
     """σ_i = √((JᵀJ)⁻¹)_ii s at x; None along directions the data do not determine."""
     try:
         J = jacobian(res, space.names, x, list(range(len(space.names))), space)
         r = res(space.names, x[None, :])[0]
     except BudgetExpired:
         # No batch is left in the budget for a Jacobian; σ unknown rather than invented.
-        return {n: None for n in space.names}, list(space.names)
+        return dict.fromkeys(space.names), list(space.names)
     n_data = res.data.size
     s2 = float(r[:n_data] @ r[:n_data]) / max(1, n_data - len(space.names))
     Js = J * space.scale[None, :]
@@ -447,9 +497,20 @@ def _uncertainties(res: Residuals, space: Space,
     return sig, poor
 
 
-def _result(m: Model, ev: Evaluator, res: Residuals, space: Space, x: np.ndarray, cost: float,
-            sig: dict[str, float | None], poor: list[str], stages: list[dict[str, Any]],
-            stopped: bool, t0: float, rec: Recording) -> FitResult:
+def _result(
+    m: Model,
+    ev: Evaluator,
+    res: Residuals,
+    space: Space,
+    x: np.ndarray,
+    cost: float,
+    sig: dict[str, float | None],
+    poor: list[str],
+    stages: list[dict[str, Any]],
+    stopped: bool,
+    t0: float,
+    rec: Recording,
+) -> FitResult:
     params = ev.params(space.names, x)
     swing = simulate(m, params, sample=HISTORY_SAMPLE)
     at_rec = simulate_batch(m, params, 1, t_samples=np.asarray(rec.t), t_post=T_POST)
@@ -467,13 +528,27 @@ def _result(m: Model, ev: Evaluator, res: Residuals, space: Space, x: np.ndarray
     rms = float(math.sqrt(np.nanmean(np.concatenate(squares))))
     shoulder = None
     if res.positional:
-        shoulder = {"target": res.target, "weight_mm_per_rad": res.weight,
-                    "fitted": float(at_rec.impact_angles()[0, 0])}
+        shoulder = {
+            "target": res.target,
+            "weight_mm_per_rad": res.weight,
+            "fitted": float(at_rec.impact_angles()[0, 0]),
+        }
     return FitResult(
-        model=m.name, parameters=params, free=space.names, uncertainties=sig,
-        poorly_identified=poor, rms_residual_mm=rms, residuals_mm=residuals,
-        impact_speed=swing.impact_speed, impact_time=swing.impact_time, shoulder_impact=shoulder,
-        history=history_to_json(swing.history), fitted=history_to_json(at_rec.history(0)),
-        cost=cost, n_simulations=ev.n_simulations, wall_time_s=time.monotonic() - t0,
-        stopped_early=stopped, stages=stages,
+        model=m.name,
+        parameters=params,
+        free=space.names,
+        uncertainties=sig,
+        poorly_identified=poor,
+        rms_residual_mm=rms,
+        residuals_mm=residuals,
+        impact_speed=swing.impact_speed,
+        impact_time=swing.impact_time,
+        shoulder_impact=shoulder,
+        history=history_to_json(swing.history),
+        fitted=history_to_json(at_rec.history(0)),
+        cost=cost,
+        n_simulations=ev.n_simulations,
+        wall_time_s=time.monotonic() - t0,
+        stopped_early=stopped,
+        stages=stages,
     )

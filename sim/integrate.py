@@ -31,8 +31,27 @@ import numpy as np
 from numba import njit, parallel_chunksize, prange
 
 from sim.chain import (
-    G_JREL, G_NB, G_Q0, G_TMAX, J_BASE, J_QLIM, JOINT, L_AL, L_C, L_EY, L_EZ, L_OM, L_S, L_TH,
-    L_YBALL, LANE_ROWS, LANES, MAX_BODIES, at, lane_accelerations, lane_driving_torques,
+    G_JREL,
+    G_NB,
+    G_Q0,
+    G_TMAX,
+    J_BASE,
+    J_QLIM,
+    JOINT,
+    L_AL,
+    L_C,
+    L_EY,
+    L_EZ,
+    L_OM,
+    L_S,
+    L_TH,
+    L_YBALL,
+    LANE_ROWS,
+    LANES,
+    MAX_BODIES,
+    at,
+    lane_accelerations,
+    lane_driving_torques,
     load_lane,
 )
 
@@ -114,7 +133,8 @@ def _finish_step(w: np.ndarray, h: float) -> None:
             d_s = w[at(L_C + k, i)] * om
             w[at(L_TH + k, i)] = w[at(R_TH0 + k, i)] + h / 6.0 * (w[at(R_KTH + k, i)] + om)
             w[at(L_OM + k, i)] = w[at(R_OM0 + k, i)] + h / 6.0 * (
-                w[at(R_KOM + k, i)] + w[at(L_AL + k, i)])
+                w[at(R_KOM + k, i)] + w[at(L_AL + k, i)]
+            )
             w[at(L_C + k, i)] = w[at(R_C0 + k, i)] + h / 6.0 * (w[at(R_KC + k, i)] + d_c)
             w[at(L_S + k, i)] = w[at(R_S0 + k, i)] + h / 6.0 * (w[at(R_KS + k, i)] + d_s)
 
@@ -184,8 +204,9 @@ def _basis(h: float, s: float) -> tuple:
 
 
 @njit(cache=True)
-def _mix(b: tuple, o: int, y0: float, d0: float, a0: float, y1: float, d1: float,
-         a1: float) -> float:
+def _mix(
+    b: tuple, o: int, y0: float, d0: float, a0: float, y1: float, d1: float, a1: float
+) -> float:
     return b[o] * y0 + b[o + 1] * d0 + b[o + 2] * a0 + b[o + 3] * y1 + b[o + 4] * d1 + b[o + 5] * a1
 
 
@@ -202,10 +223,19 @@ def _interpolate(w, i, nb, h, s, th, om, cs, sn) -> None:
         c1, s1 = w[at(L_C + k, i)], w[at(L_S + k, i)]
         th[k] = _mix(b, 0, th0, om0, al0, th1, om1, al1)
         om[k] = _mix(b, 6, th0, om0, al0, th1, om1, al1)
-        cs[k] = _mix(b, 0, c0, -s0 * om0, -c0 * om0 * om0 - s0 * al0,
-                     c1, -s1 * om1, -c1 * om1 * om1 - s1 * al1)
-        sn[k] = _mix(b, 0, s0, c0 * om0, -s0 * om0 * om0 + c0 * al0,
-                     s1, c1 * om1, -s1 * om1 * om1 + c1 * al1)
+        cs[k] = _mix(
+            b,
+            0,
+            c0,
+            -s0 * om0,
+            -c0 * om0 * om0 - s0 * al0,
+            c1,
+            -s1 * om1,
+            -c1 * om1 * om1 - s1 * al1,
+        )
+        sn[k] = _mix(
+            b, 0, s0, c0 * om0, -s0 * om0 * om0 + c0 * al0, s1, c1 * om1, -s1 * om1 * om1 + c1 * al1
+        )
 
 
 @njit(cache=True)
@@ -329,8 +359,20 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
             next_sample[i] += 1
         active[i] = _goes_on(t_max[i], 0.0, np.inf, t_post, t_last_sample)
         if not active[i]:
-            _finish(summary, r, 0.0, 0, h, best_v[i], best_t[i], v_before[i], v_after[i],
-                    t_impact[i], loaded[i], released[i])
+            _finish(
+                summary,
+                r,
+                0.0,
+                0,
+                h,
+                best_v[i],
+                best_t[i],
+                v_before[i],
+                v_after[i],
+                t_impact[i],
+                loaded[i],
+                released[i],
+            )
 
     t = 0.0
     while active.any():
@@ -343,8 +385,20 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
             steps[i] += 1
             if w[at(R_BAD, i)] != 0.0:
                 summary[r, S_STATUS] = STATUS_DIVERGED
-                _finish(summary, r, t, steps[i], h, best_v[i], best_t[i], v_before[i],
-                        v_after[i], t_impact[i], loaded[i], released[i])
+                _finish(
+                    summary,
+                    r,
+                    t,
+                    steps[i],
+                    h,
+                    best_v[i],
+                    best_t[i],
+                    v_before[i],
+                    v_after[i],
+                    t_impact[i],
+                    loaded[i],
+                    released[i],
+                )
                 active[i] = False
                 continue
             j = jrel[i]
@@ -389,8 +443,20 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
                     samples[r, next_sample[i], nb[i] + k] = om[k]
                 next_sample[i] += 1
             if not _goes_on(t_max[i], t1, t_impact[i], t_post, t_last_sample):
-                _finish(summary, r, t1, steps[i], h, best_v[i], best_t[i], v_before[i],
-                        v_after[i], t_impact[i], loaded[i], released[i])
+                _finish(
+                    summary,
+                    r,
+                    t1,
+                    steps[i],
+                    h,
+                    best_v[i],
+                    best_t[i],
+                    v_before[i],
+                    v_after[i],
+                    t_impact[i],
+                    loaded[i],
+                    released[i],
+                )
                 active[i] = False
         t = t1
 
@@ -402,8 +468,7 @@ def _goes_on(t_max, t, t_impact, t_post, t_last_sample) -> bool:
 
 
 @njit(cache=True)
-def _finish(summary, r, t, steps, h, best_v, best_t, v_before, v_after, t_impact, loaded,
-            released):
+def _finish(summary, r, t, steps, h, best_v, best_t, v_before, v_after, t_impact, loaded, released):
     """Summary of swing r, ended at t: end time, steps, peak speed, default release time."""
     summary[r, S_T_END] = t
     summary[r, S_STEPS] = steps
@@ -425,8 +490,9 @@ def _batch(rows, h, t_samples, t_post, summary, impact_state, samples):
     n = rows.shape[0]
     for c in prange((n + LANES - 1) // LANES):
         first = c * LANES
-        _chunk(rows, first, min(LANES, n - first), h, t_samples, t_post, summary, impact_state,
-               samples)
+        _chunk(
+            rows, first, min(LANES, n - first), h, t_samples, t_post, summary, impact_state, samples
+        )
 
 
 def integrate_batch(

@@ -14,9 +14,39 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.chain import (
-    B_CY, B_CZ, B_I, B_LY, B_LZ, B_M, BODY, G_FY, G_FZ, G_GE, G_JREL, G_KD, G_NB, G_Q0, G_TMAX,
-    G_YBALL, J_A, J_BASE, J_C0, J_C1, J_C2, J_CAP, J_CSPR, J_CSTOP, J_DSPR, J_DSTOP, J_LAM, J_QLIM,
-    J_S, J_T2, J_TSW, JOINT, empty_rows,
+    B_CY,
+    B_CZ,
+    B_I,
+    B_LY,
+    B_LZ,
+    B_M,
+    BODY,
+    G_FY,
+    G_FZ,
+    G_GE,
+    G_JREL,
+    G_KD,
+    G_NB,
+    G_Q0,
+    G_TMAX,
+    G_YBALL,
+    J_A,
+    J_BASE,
+    J_C0,
+    J_C1,
+    J_C2,
+    J_CAP,
+    J_CSPR,
+    J_CSTOP,
+    J_DSPR,
+    J_DSTOP,
+    J_LAM,
+    J_QLIM,
+    J_S,
+    J_T2,
+    J_TSW,
+    JOINT,
+    empty_rows,
 )
 
 ArrayLike = float | np.ndarray
@@ -82,7 +112,8 @@ class Model:
         if unknown:
             raise ParameterError(
                 f"unknown parameter {unknown[0]!r} for model {self.name!r} "
-                f"(known: {', '.join(sorted(self.parameters))})")
+                f"(known: {', '.join(sorted(self.parameters))})"
+            )
         arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in params.items()}
         size = n if n is not None else max((a.size for a in arrays.values()), default=1)
         table: dict[str, np.ndarray] = {}
@@ -118,14 +149,16 @@ class Model:
                 bounds = f"{'(' if spec.lower_open else '['}{spec.lower:g}, {spec.upper:g}]"
                 raise ParameterError(
                     f"parameter {name!r} = {values[i]:g}{where} is outside {bounds} {spec.unit}: "
-                    f"{spec.doc}")
+                    f"{spec.doc}"
+                )
         for limit, start in self.limits.items():
             bad = table[start] < table[limit]
             if bad.any():
                 i = int(np.argmax(bad))
                 raise ParameterError(
                     f"start {start!r} = {table[start][i]:g} rad violates its stop "
-                    f"{limit!r} = {table[limit][i]:g} rad (the stop keeps the angle at or above it)")
+                    f"{limit!r} = {table[limit][i]:g} rad (the stop keeps the angle at or above it)"
+                )
 
     def rows(self, params: Mapping[str, ArrayLike], n: int | None = None) -> np.ndarray:
         """Chain rows (N, ROW) for a parameter table."""
@@ -151,9 +184,22 @@ def _body(rows: np.ndarray, k: int, m: ArrayLike, inertia: ArrayLike, c: tuple, 
 
 
 def _joint(rows: np.ndarray, j: int, **slots: ArrayLike) -> None:
-    names = {"q_lim": J_QLIM, "C_stop": J_CSTOP, "D_stop": J_DSTOP, "C_spring": J_CSPR,
-             "D_spring": J_DSPR, "c0": J_C0, "c1": J_C1, "c2": J_C2, "cap": J_CAP, "A": J_A,
-             "lam": J_LAM, "t_sw": J_TSW, "s": J_S, "t2": J_T2}
+    names = {
+        "q_lim": J_QLIM,
+        "C_stop": J_CSTOP,
+        "D_stop": J_DSTOP,
+        "C_spring": J_CSPR,
+        "D_spring": J_DSPR,
+        "c0": J_C0,
+        "c1": J_C1,
+        "c2": J_C2,
+        "cap": J_CAP,
+        "A": J_A,
+        "lam": J_LAM,
+        "t_sw": J_TSW,
+        "s": J_S,
+        "t2": J_T2,
+    }
     for key, value in slots.items():
         rows[:, J_BASE + JOINT * j + names[key]] = value
 
@@ -200,15 +246,33 @@ def _build_arm_club(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _joint(rows, 0, c0=p["tau_a0"], c1=p["tau_a1"], c2=p["tau_a2"], cap=p["tau_amx"])
     # Lampsas's wrist polynomial and the 2(b) tanh switch share one law; tanh bounds itself,
     # so the wrist law has no cap.
-    _joint(rows, 1, q_lim=p["theta_wlim"], C_stop=p["C_w"], D_stop=p["D_w"], c0=p["tau_w0"],
-           c1=p["tau_w1"], c2=p["tau_w2"], A=p["tau_wmx"], lam=p["lam"], t_sw=p["t_w"])
+    _joint(
+        rows,
+        1,
+        q_lim=p["theta_wlim"],
+        C_stop=p["C_w"],
+        D_stop=p["D_w"],
+        c0=p["tau_w0"],
+        c1=p["tau_w1"],
+        c2=p["tau_w2"],
+        A=p["tau_wmx"],
+        lam=p["lam"],
+        t_sw=p["t_w"],
+    )
     rows[:, G_Q0] = p["theta_a0"]
     rows[:, G_Q0 + 1] = p["theta_w0"]
 
 
 ARM_CLUB = Model(
-    "arm-club", "two-link arm and rigid club about the hub n0 (section 2, Table 1)",
-    ("arm", "club"), ("arm", "wrist"), ARM_CLUB_PARAMS, _build_arm_club, {"theta_wlim": "theta_w0"}, 1)
+    "arm-club",
+    "two-link arm and rigid club about the hub n0 (section 2, Table 1)",
+    ("arm", "club"),
+    ("arm", "wrist"),
+    ARM_CLUB_PARAMS,
+    _build_arm_club,
+    {"theta_wlim": "theta_w0"},
+    1,
+)
 
 
 # --- arm-club with compliant shaft (Table 3) ---------------------------------------------------
@@ -258,17 +322,32 @@ def _build_arm_club_flex(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _body(rows, 2, p["M_s"], p["I_c"], (0.0, -(p["z4"] - p["z3"])), (0.0, 0.0))
     _face(rows, (0.0, -(p["z5"] - p["z3"])))
     _joint(rows, 0, c0=p["tau_a0"], c1=p["tau_a1"], c2=p["tau_a2"], cap=p["tau_amx"])
-    _joint(rows, 1, q_lim=p["theta_wlim"], C_stop=p["C_w"], D_stop=p["D_w"], A=p["tau_wmx"],
-           lam=p["lam"], t_sw=p["t_w"], cap=p["tau_wmx"])
+    _joint(
+        rows,
+        1,
+        q_lim=p["theta_wlim"],
+        C_stop=p["C_w"],
+        D_stop=p["D_w"],
+        A=p["tau_wmx"],
+        lam=p["lam"],
+        t_sw=p["t_w"],
+        cap=p["tau_wmx"],
+    )
     _joint(rows, 2, C_spring=p["C_s"], D_spring=p["D_s"])
     rows[:, G_Q0] = p["theta_a0"]
     rows[:, G_Q0 + 1] = p["theta_w0"]
 
 
 ARM_CLUB_FLEX = Model(
-    "arm-club-flex", "arm, grip and shaft-with-head joined by a torsion spring (section 2(c))",
-    ("arm", "grip", "shaft"), ("arm", "wrist", "shaft"), ARM_CLUB_FLEX_PARAMS, _build_arm_club_flex,
-    {"theta_wlim": "theta_w0"}, 1)
+    "arm-club-flex",
+    "arm, grip and shaft-with-head joined by a torsion spring (section 2(c))",
+    ("arm", "grip", "shaft"),
+    ("arm", "wrist", "shaft"),
+    ARM_CLUB_FLEX_PARAMS,
+    _build_arm_club_flex,
+    {"theta_wlim": "theta_w0"},
+    1,
+)
 
 
 # --- shoulder-arm-club with compliant shaft (Tables 3 and 4) -----------------------------------
@@ -282,12 +361,25 @@ SAC_PARAMS: dict[str, Param] = {
     # shoulder, and 0.343 m is 0.40 of the 0.854 m arm, where a straight arm's mass centre sits,
     # so we measure it from the shoulder joint.
     "z1": _nonneg("m", "shoulder joint to arm mass centre"),
-    "z2": Param("m", "wrist joint in the arm body (signed: the arm points along −z)", None,
-                -math.inf, 0.0, True),
-    "z3": Param("m", "shaft joint in the grip body (signed, −: below the wrist)", None,
-                -math.inf, 0.0, True),
-    "z5": Param("m", "club-face centre in the grip body with the shaft straight (signed)", None,
-                -math.inf, 0.0, True),
+    "z2": Param(
+        "m",
+        "wrist joint in the arm body (signed: the arm points along −z)",
+        None,
+        -math.inf,
+        0.0,
+        True,
+    ),
+    "z3": Param(
+        "m", "shaft joint in the grip body (signed, −: below the wrist)", None, -math.inf, 0.0, True
+    ),
+    "z5": Param(
+        "m",
+        "club-face centre in the grip body with the shaft straight (signed)",
+        None,
+        -math.inf,
+        0.0,
+        True,
+    ),
     # The paper fits z5 alone; the head goes with the face, its mass centre d_face behind it
     # (Table 3: z5 − z4 = 0.124 m), so a fitted longer club is a longer club, not a moved point.
     "d_face": _nonneg("m", "head mass centre to face centre along the shaft", 0.124),
@@ -325,12 +417,38 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _face(rows, (0.0, p["z5"] - p["z3"]))
     # Shoulder: full torque after a tanh(λt) build-up, then the signed slope τ_s2 after t_s,
     # held within ±τ_smx (NOTES.md reading of the asterisks).
-    _joint(rows, 0, A=p["tau_smx"], lam=p["lam"], t_sw=0.0, s=p["tau_s2"], t2=p["t_s"],
-           cap=p["tau_smx"])
-    _joint(rows, 1, q_lim=p["theta_armlim"], C_stop=p["C_sa"], D_stop=p["D_sa"], c1=p["tau_a1"],
-           s=p["tau_a2"], t2=p["t_a"], cap=p["tau_amx"])
-    _joint(rows, 2, q_lim=p["theta_griplim"], C_stop=p["C_w"], D_stop=p["D_w"], A=p["tau_wmx"],
-           lam=p["lam"], t_sw=p["t_w"], cap=p["tau_wmx"])
+    _joint(
+        rows,
+        0,
+        A=p["tau_smx"],
+        lam=p["lam"],
+        t_sw=0.0,
+        s=p["tau_s2"],
+        t2=p["t_s"],
+        cap=p["tau_smx"],
+    )
+    _joint(
+        rows,
+        1,
+        q_lim=p["theta_armlim"],
+        C_stop=p["C_sa"],
+        D_stop=p["D_sa"],
+        c1=p["tau_a1"],
+        s=p["tau_a2"],
+        t2=p["t_a"],
+        cap=p["tau_amx"],
+    )
+    _joint(
+        rows,
+        2,
+        q_lim=p["theta_griplim"],
+        C_stop=p["C_w"],
+        D_stop=p["D_w"],
+        A=p["tau_wmx"],
+        lam=p["lam"],
+        t_sw=p["t_w"],
+        cap=p["tau_wmx"],
+    )
     _joint(rows, 3, C_spring=p["C_s"], D_spring=p["D_s"])
     rows[:, G_Q0] = p["theta_s0"]
     rows[:, G_Q0 + 1] = p["theta_arm0"]
@@ -340,8 +458,13 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
 SHOULDER_ARM_CLUB = Model(
     "shoulder-arm-club",
     "shoulders about n0, arms on the left shoulder joint, grip and flexible shaft (section 3)",
-    ("shoulders", "arm", "grip", "shaft"), ("shoulders", "arm", "wrist", "shaft"), SAC_PARAMS, _build_sac,
-    {"theta_armlim": "theta_arm0", "theta_griplim": "theta_grip0"}, 2)
+    ("shoulders", "arm", "grip", "shaft"),
+    ("shoulders", "arm", "wrist", "shaft"),
+    SAC_PARAMS,
+    _build_sac,
+    {"theta_armlim": "theta_arm0", "theta_griplim": "theta_grip0"},
+    2,
+)
 
 MODELS: dict[str, Model] = {m.name: m for m in (ARM_CLUB, ARM_CLUB_FLEX, SHOULDER_ARM_CLUB)}
 

@@ -37,17 +37,27 @@ from sim.simulate import history_to_json, simulate
 from sim.trials import BudgetExpired, Evaluator, monotone
 
 FREE: dict[str, dict[str, tuple[str, ...]]] = {
-    "paper": {"shoulder-arm-club": ("tau_a1", "t_w"), "arm-club": ("tau_a1", "t_w"),
-              "arm-club-flex": ("tau_a1", "t_w")},
-    "timing": {"shoulder-arm-club": ("tau_s2", "t_s", "tau_a2", "t_a", "tau_a1", "t_w"),
-               "arm-club": ("tau_a0", "tau_a1", "tau_a2", "t_w"),
-               "arm-club-flex": ("tau_a0", "tau_a1", "tau_a2", "t_w")},
+    "paper": {
+        "shoulder-arm-club": ("tau_a1", "t_w"),
+        "arm-club": ("tau_a1", "t_w"),
+        "arm-club-flex": ("tau_a1", "t_w"),
+    },
+    "timing": {
+        "shoulder-arm-club": ("tau_s2", "t_s", "tau_a2", "t_a", "tau_a1", "t_w"),
+        "arm-club": ("tau_a0", "tau_a1", "tau_a2", "t_w"),
+        "arm-club-flex": ("tau_a0", "tau_a1", "tau_a2", "t_w"),
+    },
 }
 #: Search bounds (SI).  τa0 is bounded by the arm's own maximum (filled in per swing); switch
 #: times lie within a downswing; slopes are those a muscle can change its torque at.
 BOUNDS: dict[str, tuple[float, float]] = {
-    "tau_a0": (0.0, math.nan), "tau_a1": (200.0, 1.0e5), "tau_a2": (-3000.0, 3000.0),
-    "t_w": (0.0, 0.35), "tau_s2": (-3000.0, 3000.0), "t_s": (0.0, 0.35), "t_a": (0.0, 0.35),
+    "tau_a0": (0.0, math.nan),
+    "tau_a1": (200.0, 1.0e5),
+    "tau_a2": (-3000.0, 3000.0),
+    "t_w": (0.0, 0.35),
+    "tau_s2": (-3000.0, 3000.0),
+    "t_s": (0.0, 0.35),
+    "t_a": (0.0, 0.35),
 }
 #: Searched on a log scale: rates spanning decades.
 LOG = {"tau_a1"}
@@ -93,16 +103,24 @@ class OptimizeResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (docs/sim-api.md)."""
         out = {
-            "model": self.model, "free": list(self.free), "parameters": self.parameters,
-            "baseline_speed": self.baseline_speed, "impact_speed": self.impact_speed,
-            "gain_percent": self.gain_percent, "history": self.history,
-            "baseline_history": self.baseline_history, "impact_time": self.impact_time,
-            "n_simulations": self.n_simulations, "wall_time_s": self.wall_time_s,
+            "model": self.model,
+            "free": list(self.free),
+            "parameters": self.parameters,
+            "baseline_speed": self.baseline_speed,
+            "impact_speed": self.impact_speed,
+            "gain_percent": self.gain_percent,
+            "history": self.history,
+            "baseline_history": self.baseline_history,
+            "impact_time": self.impact_time,
+            "n_simulations": self.n_simulations,
+            "wall_time_s": self.wall_time_s,
             "stopped_early": self.stopped_early,
         }
         if self.shoulder_bound is not None:
-            out["shoulder_constraint"] = {"bound": self.shoulder_bound,
-                                          "impact_angle": self.shoulder_impact}
+            out["shoulder_constraint"] = {
+                "bound": self.shoulder_bound,
+                "impact_angle": self.shoulder_impact,
+            }
         return out
 
 
@@ -170,12 +188,17 @@ def optimize(
         raise ParameterError("the given swing never reaches the ball: nothing to improve on")
     bound = None
     if "shoulders" in m.bodies:
-        bound = baseline.impact_angles["theta_shoulders"] if shoulder_bound is None else shoulder_bound
+        bound = (
+            baseline.impact_angles["theta_shoulders"] if shoulder_bound is None else shoulder_bound
+        )
     ev = Evaluator(m, held, tracker)
     cost = SpeedCost(ev, names, bound)
     lo, hi = _bounds(names, held)
-    u0 = np.clip(np.array([math.log10(held[n]) if n in LOG and held[n] > 0 else held[n]
-                           for n in names]), lo, hi)
+    u0 = np.clip(
+        np.array([math.log10(held[n]) if n in LOG and held[n] > 0 else held[n] for n in names]),
+        lo,
+        hi,
+    )
     stopped = False
     try:
         cost(u0[None, :])
@@ -194,14 +217,25 @@ def optimize(
 
             def on_generation(intermediate_result: Any) -> None:
                 generation[0] += 1
-                tracker.report(0.5 + 0.4 * generation[0] / MAX_GENERATIONS, "evolving",
-                               cost.best_cost)
+                tracker.report(
+                    0.5 + 0.4 * generation[0] / MAX_GENERATIONS, "evolving", cost.best_cost
+                )
 
             ev.fraction, ev.message = 0.5, "evolving the timing set"
             differential_evolution(
-                lambda V: cost(V.T), list(zip(lo, hi)), popsize=POPSIZE, maxiter=MAX_GENERATIONS,
-                tol=1e-6, seed=seed, polish=False, vectorized=True, updating="deferred",
-                init="sobol", x0=cost.best_u, callback=on_generation)
+                lambda V: cost(V.T),
+                list(zip(lo, hi)),
+                popsize=POPSIZE,
+                maxiter=MAX_GENERATIONS,
+                tol=1e-6,
+                seed=seed,
+                polish=False,
+                vectorized=True,
+                updating="deferred",
+                init="sobol",
+                x0=cost.best_u,
+                callback=on_generation,
+            )
             ev.fraction, ev.message = 0.9, "polishing"
             _compass(cost, cost.best_u, lo, hi, tracker)
     except BudgetExpired:
@@ -212,14 +246,21 @@ def optimize(
     ev.n_simulations += 4  # the two sampled swings, each simulated twice
     tracker.report(1.0, "search done", cost.best_cost)
     return OptimizeResult(
-        model=m.name, free=names, parameters=best, baseline_speed=baseline.impact_speed,
+        model=m.name,
+        free=names,
+        parameters=best,
+        baseline_speed=baseline.impact_speed,
         impact_speed=swing.impact_speed,
         gain_percent=100.0 * (swing.impact_speed / baseline.impact_speed - 1.0),
         shoulder_bound=bound,
         shoulder_impact=swing.impact_angles.get("theta_shoulders") if bound is not None else None,
         history=history_to_json(swing.history),
-        baseline_history=history_to_json(baseline.history), impact_time=swing.impact_time,
-        n_simulations=ev.n_simulations, wall_time_s=time.monotonic() - t0, stopped_early=stopped)
+        baseline_history=history_to_json(baseline.history),
+        impact_time=swing.impact_time,
+        n_simulations=ev.n_simulations,
+        wall_time_s=time.monotonic() - t0,
+        stopped_early=stopped,
+    )
 
 
 def _bounds(names: tuple[str, ...], held: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -235,8 +276,14 @@ def _bounds(names: tuple[str, ...], held: Mapping[str, float]) -> tuple[np.ndarr
     return np.array(lo), np.array(hi)
 
 
-def _grid_and_compass(cost: SpeedCost, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                      pair: list[int], tracker: Tracker) -> None:
+def _grid_and_compass(
+    cost: SpeedCost,
+    u0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    pair: list[int],
+    tracker: Tracker,
+) -> None:
     """Unconstrained pair: a grid in one batch, then the compass from its best few cells."""
     a, w = _pair_grid(u0, lo, hi, pair, GRID)
     scan = cost(a)
@@ -244,9 +291,14 @@ def _grid_and_compass(cost: SpeedCost, u0: np.ndarray, lo: np.ndarray, hi: np.nd
         _compass(cost, a[j], lo, hi, tracker, axes=pair)
 
 
-def _pair_grid(u0: np.ndarray, lo: np.ndarray, hi: np.ndarray, pair: list[int],
-               shape: tuple[int, int], spans: tuple[np.ndarray, np.ndarray] | None = None
-               ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+def _pair_grid(
+    u0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    pair: list[int],
+    shape: tuple[int, int],
+    spans: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Trials (rows) on the grid of the pair of axes; ``spans`` their values (default: bounds)."""
     if spans is None:
         spans = tuple(np.linspace(lo[i], hi[i], n) for i, n in zip(pair, shape))
@@ -256,8 +308,14 @@ def _pair_grid(u0: np.ndarray, lo: np.ndarray, hi: np.ndarray, pair: list[int],
     return U, spans
 
 
-def _along_constraint(cost: SpeedCost, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                      pair: list[int], tracker: Tracker) -> None:
+def _along_constraint(
+    cost: SpeedCost,
+    u0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    pair: list[int],
+    tracker: Tracker,
+) -> None:
     """Maximise v(τ_a1, t_w) on the curve θ_s(impact) = θ_s*.
 
     The exact penalty makes the feasible set a sharp ridge that axis moves cannot follow, so the
@@ -277,8 +335,15 @@ def _along_constraint(cost: SpeedCost, u0: np.ndarray, lo: np.ndarray, hi: np.nd
         for k in range(shape[1]):
             for j in range(shape[0] - 1):
                 g0, g1 = g[j, k], g[j + 1, k]
-                if not (np.isfinite(g0) and np.isfinite(g1) and np.isfinite(v[j, k])
-                        and np.isfinite(v[j + 1, k])) or g0 * g1 > 0.0:
+                if (
+                    not (
+                        np.isfinite(g0)
+                        and np.isfinite(g1)
+                        and np.isfinite(v[j, k])
+                        and np.isfinite(v[j + 1, k])
+                    )
+                    or g0 * g1 > 0.0
+                ):
                     continue
                 f = g0 / (g0 - g1) if g0 != g1 else 0.0
                 vk = v[j, k] + f * (v[j + 1, k] - v[j, k])
@@ -291,15 +356,26 @@ def _along_constraint(cost: SpeedCost, u0: np.ndarray, lo: np.ndarray, hi: np.nd
         point = u0.copy()
         point[i_a], point[i_w] = ua, spans[1][k]
         cost(point[None, :])
-        tracker.report(0.1 + 0.4 * (r + 1) / (ZOOM_ROUNDS + 1), "following the shoulder constraint",
-                       cost.best_cost)
+        tracker.report(
+            0.1 + 0.4 * (r + 1) / (ZOOM_ROUNDS + 1),
+            "following the shoulder constraint",
+            cost.best_cost,
+        )
         dw = spans[1][1] - spans[1][0]
-        spans = (np.linspace(spans[0][j], spans[0][j + 1], ZOOM[0]),
-                 np.clip(np.linspace(spans[1][k] - dw, spans[1][k] + dw, ZOOM[1]), lo[i_w], hi[i_w]))
+        spans = (
+            np.linspace(spans[0][j], spans[0][j + 1], ZOOM[0]),
+            np.clip(np.linspace(spans[1][k] - dw, spans[1][k] + dw, ZOOM[1]), lo[i_w], hi[i_w]),
+        )
 
 
-def _compass(cost: SpeedCost, u: np.ndarray, lo: np.ndarray, hi: np.ndarray, tracker: Tracker,
-             axes: list[int] | None = None) -> None:
+def _compass(
+    cost: SpeedCost,
+    u: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    tracker: Tracker,
+    axes: list[int] | None = None,
+) -> None:
     """Compass search from u along ``axes`` (all by default): every ± neighbour in one batch;
     move to the best one, or halve the steps when none improves (the cost has kinks, so no
     gradients)."""

@@ -320,8 +320,13 @@ class Recording:
         return out
 
     def _columns(self) -> dict[str, np.ndarray]:
-        columns = {"t": self.t, "wrist_y": self.wrist[:, 0], "wrist_z": self.wrist[:, 1],
-                   "club_y": self.club[:, 0], "club_z": self.club[:, 1]}
+        columns = {
+            "t": self.t,
+            "wrist_y": self.wrist[:, 0],
+            "wrist_z": self.wrist[:, 1],
+            "club_y": self.club[:, 0],
+            "club_z": self.club[:, 1],
+        }
         if self.shoulder is not None:
             columns |= {"shoulder_y": self.shoulder[:, 0], "shoulder_z": self.shoulder[:, 1]}
         return columns
@@ -348,8 +353,10 @@ class Recording:
         least-squares circle fit, which is accurate for the ~90 deg arc of a downswing.
         """
         t = _as_points(t, "t", 0)
-        pts = {"wrist": _as_points(wrist, "wrist", 3, len(t)),
-               "club": _as_points(club, "club", 3, len(t))}
+        pts = {
+            "wrist": _as_points(wrist, "wrist", 3, len(t)),
+            "club": _as_points(club, "club", 3, len(t)),
+        }
         if shoulder is not None:
             pts["shoulder"] = _as_points(shoulder, "shoulder", 3, len(t))
         if len(t) < MIN_SAMPLES:
@@ -395,8 +402,11 @@ class Recording:
 
 def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
     """(n, 2) wrist, club and shoulder arrays from their _y and _z columns."""
-    pair = {name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
-            for name in ("wrist", "club", "shoulder") if f"{name}_y" in col}
+    pair = {
+        name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
+        for name in ("wrist", "club", "shoulder")
+        if f"{name}_y" in col
+    }
     return {"shoulder": None} | pair
 
 
@@ -453,8 +463,10 @@ def _check_time(t: np.ndarray) -> None:
 def _check_segments(pts: dict[str, np.ndarray]) -> None:
     """Every segment length within human bounds at every sample, and rigid segments rigid."""
     wrist = pts["wrist"]
-    segments = [("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True),
-                ("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False)]
+    segments = [
+        ("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True),
+        ("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False),
+    ]
     if "shoulder" in pts:
         shoulder = pts["shoulder"]
         segments += [

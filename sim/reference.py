@@ -14,8 +14,18 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from sim.chain import (
-    C_SIZE, G_NB, G_Q0, G_TMAX, G_YBALL, accelerations, constants, energy, face_point,
-    face_velocity, powers, swing_block,
+    C_SIZE,
+    G_NB,
+    G_Q0,
+    G_TMAX,
+    G_YBALL,
+    accelerations,
+    constants,
+    energy,
+    face_point,
+    face_velocity,
+    powers,
+    swing_block,
 )
 
 
@@ -32,8 +42,13 @@ class ReferenceSwing:
     evaluations: int
 
 
-def reference_swing(row: np.ndarray, method: str = "DOP853", rtol: float = 1e-10,
-                    atol: float = 1e-12, t_end: float | None = None) -> ReferenceSwing:
+def reference_swing(
+    row: np.ndarray,
+    method: str = "DOP853",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    t_end: float | None = None,
+) -> ReferenceSwing:
     """Integrate one chain row to impact (or ``t_end``) with ``solve_ivp``."""
     row = np.ascontiguousarray(row, dtype=float)
     nb = int(row[G_NB])
@@ -43,7 +58,7 @@ def reference_swing(row: np.ndarray, method: str = "DOP853", rtol: float = 1e-10
     alpha = np.zeros(nb)
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        th, om = y[:nb], y[nb:2 * nb]
+        th, om = y[:nb], y[nb : 2 * nb]
         accelerations(block, t, th, om, alpha)
         p_drive, p_loss = powers(row, t, th, om)
         return np.concatenate([om, alpha[:nb], [p_drive, p_loss]])
@@ -54,18 +69,26 @@ def reference_swing(row: np.ndarray, method: str = "DOP853", rtol: float = 1e-10
     ball.terminal = True
     ball.direction = 1.0
 
-    th0 = np.cumsum(row[G_Q0:G_Q0 + nb])
+    th0 = np.cumsum(row[G_Q0 : G_Q0 + nb])
     y0 = np.concatenate([th0, np.zeros(nb), [0.0, 0.0]])
     horizon = row[G_TMAX] if t_end is None else t_end
-    sol = solve_ivp(rhs, (0.0, horizon), y0, method=method, rtol=rtol, atol=atol,
-                    events=None if t_end is not None else ball, dense_output=False)
+    sol = solve_ivp(
+        rhs,
+        (0.0, horizon),
+        y0,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        events=None if t_end is not None else ball,
+        dense_output=False,
+    )
     if t_end is None and len(sol.t_events[0]):
         t_imp = float(sol.t_events[0][0])
         y_imp = sol.y_events[0][0]
     else:
         t_imp = float("nan") if t_end is None else float(sol.t[-1])
         y_imp = sol.y[:, -1]
-    th, om = y_imp[:nb], y_imp[nb:2 * nb]
+    th, om = y_imp[:nb], y_imp[nb : 2 * nb]
     vy, vz = face_velocity(row, th, om)
     ke0, pe0 = energy(row, c, th0, np.zeros(nb))
     ke1, pe1 = energy(row, c, th, om)

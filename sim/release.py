@@ -51,18 +51,24 @@ class Phase1:
     def t_release_step(self, A: float) -> float:
         """t² = (I_e/(m_c r l A sin γ))(I_c + m_c r l cos γ), s."""
         mrl = self.m_c * self.r * self.l
-        return math.sqrt(self.I_e / (mrl * A * math.sin(self.gamma))
-                         * (self.I_c + mrl * math.cos(self.gamma)))
+        return math.sqrt(
+            self.I_e / (mrl * A * math.sin(self.gamma)) * (self.I_c + mrl * math.cos(self.gamma))
+        )
 
     def t_release_ramp(self, B: float) -> float:
         """t³ = (4 I_e/(m_c r l B sin γ))(I_c + m_c r l cos γ), s."""
         mrl = self.m_c * self.r * self.l
-        return (4.0 * self.I_e / (mrl * B * math.sin(self.gamma))
-                * (self.I_c + mrl * math.cos(self.gamma))) ** (1.0 / 3.0)
+        return (
+            4.0
+            * self.I_e
+            / (mrl * B * math.sin(self.gamma))
+            * (self.I_c + mrl * math.cos(self.gamma))
+        ) ** (1.0 / 3.0)
 
 
-def phase1(z2: float, l: float, theta_w: float, I_a: float, M_a: float, z1: float,
-           I_c: float, m_c: float) -> Phase1:
+def phase1(
+    z2: float, l: float, theta_w: float, I_a: float, M_a: float, z1: float, I_c: float, m_c: float
+) -> Phase1:
     """Phase-1 geometry from the folded arm–club: arm z2, club centre l from the wrist, and the
     wrist-cock angle θ_w (the club turned θ_w from the arm line)."""
     wrist = np.array([0.0, -z2])
@@ -84,12 +90,26 @@ def printed_phase1() -> Phase1:
 def table1_phase1(l: float | None = None) -> Phase1:
     """Section 1 from Table 1's own geometry (l = z4 − z2 unless given)."""
     t = TABLE_1
-    return phase1(t["z2"], t["z4"] - t["z2"] if l is None else l, t["theta_w0"], t["I_a"],
-                  t["M_a"], t["z1"], t["I_c"], t["M_c"])
+    return phase1(
+        t["z2"],
+        t["z4"] - t["z2"] if l is None else l,
+        t["theta_w0"],
+        t["I_a"],
+        t["M_a"],
+        t["z1"],
+        t["I_c"],
+        t["M_c"],
+    )
 
 
-def simulated_release(l: float, torque: str = "step", level: float = 100.0,
-                      C_w: float = 1e7, D_w: float = 600.0, h: float = 5e-6) -> float:
+def simulated_release(
+    l: float,
+    torque: str = "step",
+    level: float = 100.0,
+    C_w: float = 1e7,
+    D_w: float = 600.0,
+    h: float = 5e-6,
+) -> float:
     """Arm angle turned (rad) when a near-rigid wrist stop unloads, in a Table 1 arm-club swing
     with gravity and drag off, no wrist torque and a hub torque ``level`` (N m, step) or
     ``level`` t (N m/s, ramp); the club mass centre ``l`` from the wrist.
@@ -100,10 +120,17 @@ def simulated_release(l: float, torque: str = "step", level: float = 100.0,
     and the 5 µs step resolves the stop's 730 Hz oscillation.
     """
     t = TABLE_1
-    params = {**t, "z4": t["z2"] + l, "z5": t["z2"] + l + 0.1, "phi": math.pi / 2,
-              "C_w": C_w, "D_w": D_w, "tau_amx": 1e6,
-              "tau_a0": level if torque == "step" else 0.0,
-              "tau_a1": level if torque == "ramp" else 0.0}
+    params = {
+        **t,
+        "z4": t["z2"] + l,
+        "z5": t["z2"] + l + 0.1,
+        "phi": math.pi / 2,
+        "C_w": C_w,
+        "D_w": D_w,
+        "tau_amx": 1e6,
+        "tau_a0": level if torque == "step" else 0.0,
+        "tau_a1": level if torque == "ramp" else 0.0,
+    }
     rows = ARM_CLUB.rows(params)
     # Its penetrations are ~10⁻⁶ rad: the damper must come in within a fraction of that (here:
     # by the time the spring carries 1 N m), or the step load would bounce the club off an

@@ -15,10 +15,21 @@ from sim.models import ArrayLike, ParameterError, get_model
 
 #: Power of L for each unit used by the models' parameters (mass L³, length L, time √L).
 UNIT_EXPONENT: dict[str, float] = {
-    "1": 0.0, "rad": 0.0, "m/s^2": 0.0, "kg/m^3": 0.0,
-    "m": 1.0, "m^2": 2.0, "kg": 3.0, "kg m^2": 5.0,
-    "s": 0.5, "1/s": -0.5,
-    "N m": 4.0, "N m/rad": 4.0, "N m/s": 3.5, "N m/s^2": 3.0, "N m s/rad": 4.5,
+    "1": 0.0,
+    "rad": 0.0,
+    "m/s^2": 0.0,
+    "kg/m^3": 0.0,
+    "m": 1.0,
+    "m^2": 2.0,
+    "kg": 3.0,
+    "kg m^2": 5.0,
+    "s": 0.5,
+    "1/s": -0.5,
+    "N m": 4.0,
+    "N m/rad": 4.0,
+    "N m/s": 3.5,
+    "N m/s^2": 3.0,
+    "N m s/rad": 4.5,
 }
 
 
@@ -39,5 +50,6 @@ def scale(model: str, params: Mapping[str, ArrayLike], L: float) -> dict[str, Ar
         raise ParameterError(f"scale factor L = {L!r} must be positive")
     m = get_model(model)
     table = m.table(params)
-    return {name: value * L ** UNIT_EXPONENT[m.parameters[name].unit]
-            for name, value in table.items()}
+    return {
+        name: value * L ** UNIT_EXPONENT[m.parameters[name].unit] for name, value in table.items()
+    }

@@ -14,11 +14,30 @@ from typing import Any
 import numpy as np
 
 from sim.chain import (
-    G_TMAX, J_BASE, J_QLIM, JOINT, O_DRIVE, O_FACE_SPEED, O_FACE_Y, O_FACE_Z, O_JOINT_SPEED, O_JOINT_Y, O_JOINT_Z, O_SPRING,
-    O_STOP, observe_many,
+    G_TMAX,
+    J_BASE,
+    J_QLIM,
+    JOINT,
+    O_DRIVE,
+    O_FACE_SPEED,
+    O_FACE_Y,
+    O_FACE_Z,
+    O_JOINT_SPEED,
+    O_JOINT_Y,
+    O_JOINT_Z,
+    O_SPRING,
+    O_STOP,
+    observe_many,
 )
 from sim.integrate import (
-    S_STATUS, S_T_IMPACT, S_T_RELEASE, S_T_VMAX, S_V_IMPACT, S_V_MAX, STATUS_OK, integrate_batch,
+    S_STATUS,
+    S_T_IMPACT,
+    S_T_RELEASE,
+    S_T_VMAX,
+    S_V_IMPACT,
+    S_V_MAX,
+    STATUS_OK,
+    integrate_batch,
 )
 from sim.models import ArrayLike, Model, get_model
 
@@ -58,7 +77,9 @@ class BatchResult:
 
     def positions(self) -> dict[str, np.ndarray]:
         """Swing-plane (y, z) at ``t_samples`` of shoulder joint, wrist and face: (N, S, 2) each."""
-        out = {name: np.empty(self.states.shape[:2] + (2,)) for name in ("shoulder", "wrist", "head")}
+        out = {
+            name: np.empty(self.states.shape[:2] + (2,)) for name in ("shoulder", "wrist", "head")
+        }
         for i in range(self.rows.shape[0]):
             obs = observe_many(self.rows[i], self.t_samples, self.states[i])
             for name, (y, z) in _position_columns(self.model).items():
@@ -80,13 +101,17 @@ def _position_columns(model: Model) -> dict[str, tuple[int, int]]:
     return {
         "shoulder": (O_JOINT_Y + arm, O_JOINT_Z + arm),
         "wrist": (O_JOINT_Y + wrist, O_JOINT_Z + wrist),
-        "shaft": (O_JOINT_Y + (wrist if shaft is None else shaft),
-                  O_JOINT_Z + (wrist if shaft is None else shaft)),
+        "shaft": (
+            O_JOINT_Y + (wrist if shaft is None else shaft),
+            O_JOINT_Z + (wrist if shaft is None else shaft),
+        ),
         "head": (O_FACE_Y, O_FACE_Z),
     }
 
 
-def history(model: Model, row: np.ndarray, t: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+def history(
+    model: Model, row: np.ndarray, t: np.ndarray, states: np.ndarray
+) -> dict[str, np.ndarray]:
     """Named histories at times ``t`` from sampled states: positions, speeds, torques, angles."""
     obs = observe_many(row, t, states)
     nb = len(model.bodies)
@@ -109,7 +134,7 @@ def history(model: Model, row: np.ndarray, t: np.ndarray, states: np.ndarray) ->
     if shaft is not None:
         out["tau_shaft"] = obs[:, O_SPRING + shaft]
     theta = states[:, :nb]
-    omega = states[:, nb: 2 * nb]
+    omega = states[:, nb : 2 * nb]
     for j, joint in enumerate(model.joints):
         prev = theta[:, j - 1] if j else 0.0
         prev_rate = omega[:, j - 1] if j else 0.0
@@ -139,10 +164,15 @@ def simulate_batch(
     rows = model.rows(params, n)
     summary, impact_state, states = integrate_batch(rows, h, t_samples, t_post)
     return BatchResult(
-        model=model, rows=rows, status=summary[:, S_STATUS].astype(int),
-        impact_time=summary[:, S_T_IMPACT], impact_speed=summary[:, S_V_IMPACT],
-        max_speed=summary[:, S_V_MAX], max_speed_time=summary[:, S_T_VMAX],
-        release_time=summary[:, S_T_RELEASE], impact_state=impact_state,
+        model=model,
+        rows=rows,
+        status=summary[:, S_STATUS].astype(int),
+        impact_time=summary[:, S_T_IMPACT],
+        impact_speed=summary[:, S_V_IMPACT],
+        max_speed=summary[:, S_V_MAX],
+        max_speed_time=summary[:, S_T_VMAX],
+        release_time=summary[:, S_T_RELEASE],
+        impact_state=impact_state,
         t_samples=np.zeros(0) if t_samples is None else np.asarray(t_samples, dtype=float),
         states=states,
     )
@@ -165,6 +195,7 @@ class SwingResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN becomes None)."""
+
         def clean(x: float) -> float | None:
             return None if not np.isfinite(x) else float(x)
 
@@ -186,7 +217,9 @@ class SwingResult:
 
 def history_to_json(hist: Mapping[str, np.ndarray]) -> dict[str, list[float | None]]:
     """History arrays as lists, NaN as None, rounded to 1 µm / 0.1 mN m precision."""
-    return {k: [None if not np.isfinite(x) else round(float(x), 7) for x in v] for k, v in hist.items()}
+    return {
+        k: [None if not np.isfinite(x) else round(float(x), 7) for x in v] for k, v in hist.items()
+    }
 
 
 def sample_times(t_end: float, sample: float) -> np.ndarray:

@@ -21,8 +21,8 @@ from sim.models import ParameterError, get_model
 from sim.optimize import optimize
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.scaling import scale
-from sim.trials import monotone
 from sim.simulate import simulate
+from sim.trials import monotone
 
 FACTORS = (0.6, 0.8, 1.0, 1.2, 1.4)
 LENGTH_FACTORS = (0.8, 0.9, 1.0, 1.1, 1.21)
@@ -88,18 +88,33 @@ def run_study(
     return {"kind": kind, "model": m.name, **out, "wall_time_s": time.perf_counter() - started}
 
 
-def _near_optimal(model: str, params: dict[str, float], tracker: Tracker, cancel: CancelCheck | None,
-                  lo: float, hi: float, bound: float | None = None):
+def _near_optimal(
+    model: str,
+    params: dict[str, float],
+    tracker: Tracker,
+    cancel: CancelCheck | None,
+    lo: float,
+    hi: float,
+    bound: float | None = None,
+):
     """The paper's search, the shoulders held at impact to ``bound`` (the golfer's own swing's
     angle, so that every variant of him finishes his swing in the same place).  It gets what
     is left of the study's budget; a search cut short by it is no row of the study."""
     part = _Part(tracker, cancel, lo, hi)
-    return optimize(model, params, "paper", progress=part.progress, cancel=cancel,
-                    time_budget=tracker.remaining, shoulder_bound=bound)
+    return optimize(
+        model,
+        params,
+        "paper",
+        progress=part.progress,
+        cancel=cancel,
+        time_budget=tracker.remaining,
+        shoulder_bound=bound,
+    )
 
 
-def _factoring(model: str, params: dict[str, float], tracker: Tracker,
-               cancel: CancelCheck | None) -> dict[str, Any]:
+def _factoring(
+    model: str, params: dict[str, float], tracker: Tracker, cancel: CancelCheck | None
+) -> dict[str, Any]:
     spec = get_model(model).parameters
     torque = [k for k in params if spec[k].unit in TORQUE_UNITS]
     bound = _shoulder_at_impact(model, params)
@@ -108,11 +123,19 @@ def _factoring(model: str, params: dict[str, float], tracker: Tracker,
         if tracker.expired:
             break
         p = {**params, **{k: params[k] * f for k in torque}}
-        r = _near_optimal(model, p, tracker, cancel, i / len(FACTORS), (i + 1) / len(FACTORS), bound)
+        r = _near_optimal(
+            model, p, tracker, cancel, i / len(FACTORS), (i + 1) / len(FACTORS), bound
+        )
         if r.stopped_early:
             break
-        rows.append({"factor": f, "impact_speed": r.impact_speed, "duration": r.impact_time,
-                     "parameters": {k: r.parameters[k] for k in r.free}})
+        rows.append(
+            {
+                "factor": f,
+                "impact_speed": r.impact_speed,
+                "duration": r.impact_time,
+                "parameters": {k: r.parameters[k] for k in r.free},
+            }
+        )
         if f == 1.0:
             base = rows[-1]
     if base is not None:
@@ -130,15 +153,23 @@ def _scaling(model: str, params: dict[str, float], tracker: Tracker) -> dict[str
         if tracker.expired:
             break
         r = simulate(model, scale(model, params, L))
-        rows.append({"L": L, "impact_speed": r.impact_speed, "duration": r.impact_time,
-                     "speed_ratio": r.impact_speed / base.impact_speed, "sqrt_L": math.sqrt(L),
-                     "duration_ratio": r.impact_time / base.impact_time})
+        rows.append(
+            {
+                "L": L,
+                "impact_speed": r.impact_speed,
+                "duration": r.impact_time,
+                "speed_ratio": r.impact_speed / base.impact_speed,
+                "sqrt_L": math.sqrt(L),
+                "duration_ratio": r.impact_time / base.impact_time,
+            }
+        )
         tracker.report((i + 1) / len(LENGTH_FACTORS), f"L = {L:g}")
     return {"rows": rows, "stopped_early": len(rows) < len(LENGTH_FACTORS)}
 
 
-def _sensitivity(model: str, params: dict[str, float], tracker: Tracker,
-                 cancel: CancelCheck | None) -> dict[str, Any]:
+def _sensitivity(
+    model: str, params: dict[str, float], tracker: Tracker, cancel: CancelCheck | None
+) -> dict[str, Any]:
     table = get_model(model).table(params, 1)
     full = {k: float(v[0]) for k, v in table.items() if k not in get_model(model).limits}
     groups = SENSITIVITY[model]
@@ -153,15 +184,27 @@ def _sensitivity(model: str, params: dict[str, float], tracker: Tracker,
         p = dict(full)
         p[name] = full[name] * (1.0 + SENSITIVITY_STEP)
         try:
-            r = _near_optimal(model, p, tracker, cancel, (i + 1) / n_tasks, (i + 2) / n_tasks, bound)
+            r = _near_optimal(
+                model, p, tracker, cancel, (i + 1) / n_tasks, (i + 2) / n_tasks, bound
+            )
         except ParameterError as exc:  # a +5 % change that leaves no swing reaching the ball
             rows.append({"parameter": name, "error": str(exc)})
             continue
         if r.stopped_early:
             break
         group = next(g for g, members in groups.items() if name in members)
-        rows.append({"parameter": name, "group": group, "value": full[name],
-                     "impact_speed": r.impact_speed,
-                     "elasticity": (r.impact_speed / base.impact_speed - 1.0) / SENSITIVITY_STEP})
-    return {"baseline_speed": base.impact_speed, "step": SENSITIVITY_STEP, "rows": rows,
-            "stopped_early": len(rows) < len(names)}
+        rows.append(
+            {
+                "parameter": name,
+                "group": group,
+                "value": full[name],
+                "impact_speed": r.impact_speed,
+                "elasticity": (r.impact_speed / base.impact_speed - 1.0) / SENSITIVITY_STEP,
+            }
+        )
+    return {
+        "baseline_speed": base.impact_speed,
+        "step": SENSITIVITY_STEP,
+        "rows": rows,
+        "stopped_early": len(rows) < len(names),
+    }

@@ -50,7 +50,9 @@ def synthesize(
     t = t[t < t_impact]
     pos = simulate_batch(model, params, 1, t_samples=t).positions()
     clean = Recording(
-        t=t, wrist=pos["wrist"][0], club=pos["head"][0],
+        t=t,
+        wrist=pos["wrist"][0],
+        club=pos["head"][0],
         shoulder=pos["shoulder"][0] if shoulder else None,
     )
     return clean.with_noise(noise_mm * 1e-3, seed) if noise_mm > 0.0 else clean

@@ -51,7 +51,9 @@ class Space:
 
     def vector(self, params: Mapping[str, float]) -> np.ndarray:
         """The free values of ``params``, clipped into the bounds."""
-        return np.clip(np.array([params[n] for n in self.names], dtype=float), self.lower, self.upper)
+        return np.clip(
+            np.array([params[n] for n in self.names], dtype=float), self.lower, self.upper
+        )
 
     def subspace(self, names: Sequence[str]) -> Space:
         idx = [self.names.index(n) for n in names]
@@ -64,8 +66,14 @@ class Evaluator:
     Counts the simulations, checks cancellation and the time budget before each batch.
     """
 
-    def __init__(self, model: str | Model, base: Mapping[str, float], tracker: Tracker,
-                 t_samples: np.ndarray | None = None, t_post: float = 0.0) -> None:
+    def __init__(
+        self,
+        model: str | Model,
+        base: Mapping[str, float],
+        tracker: Tracker,
+        t_samples: np.ndarray | None = None,
+        t_post: float = 0.0,
+    ) -> None:
         self.model = get_model(model) if isinstance(model, str) else model
         self.base = dict(base)
         self.tracker = tracker
@@ -89,8 +97,13 @@ class Evaluator:
         self.tracker.report(self.fraction, self.message)
         X = np.atleast_2d(X)
         self.n_simulations += X.shape[0]
-        return simulate_batch(self.model, self.table(names, X), X.shape[0],
-                              t_samples=self.t_samples, t_post=self.t_post)
+        return simulate_batch(
+            self.model,
+            self.table(names, X),
+            X.shape[0],
+            t_samples=self.t_samples,
+            t_post=self.t_post,
+        )
 
     def params(self, names: Sequence[str], x: np.ndarray) -> dict[str, float]:
         """The full parameter set (held and free) for one vector."""

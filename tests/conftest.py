@@ -75,8 +75,9 @@ def redis_url() -> str:
 
 
 # -- service configurations ----------------------------------------------------------------------
-def service_env(data_dir: Path, database_url: str | None = None, redis_url: str | None = None,
-                **extra: str) -> dict[str, str]:
+def service_env(
+    data_dir: Path, database_url: str | None = None, redis_url: str | None = None, **extra: str
+) -> dict[str, str]:
     """DOWNSWING_* variables for one service instance (API settings and worker processes)."""
     env = {
         "DOWNSWING_DATA_DIR": str(data_dir),
@@ -97,7 +98,9 @@ def service_env(data_dir: Path, database_url: str | None = None, redis_url: str 
 def settings_from(env: dict[str, str]):
     from app.core.config import Settings
 
-    return Settings(_env_file=None, **{k.removeprefix("DOWNSWING_").lower(): v for k, v in env.items()})
+    return Settings(
+        _env_file=None, **{k.removeprefix("DOWNSWING_").lower(): v for k, v in env.items()}
+    )
 
 
 @pytest.fixture(params=["embedded", "postgres+redis"])
@@ -105,21 +108,41 @@ def backend_env(request, tmp_path) -> dict[str, str]:
     """Service environment on the laptop defaults and on PostgreSQL + Redis."""
     if request.param == "embedded":
         return service_env(tmp_path / "data")
-    return service_env(tmp_path / "data", request.getfixturevalue("postgres_url"),
-                       request.getfixturevalue("redis_url"))
+    return service_env(
+        tmp_path / "data",
+        request.getfixturevalue("postgres_url"),
+        request.getfixturevalue("redis_url"),
+    )
 
 
 # -- a real Celery worker process -----------------------------------------------------------------
 class Worker:
     """``celery -A worker.celery_app worker`` in its own process group, logging to a file."""
 
-    def __init__(self, env: dict[str, str], log: Path, name: str = "w1", concurrency: int = 1) -> None:
+    def __init__(
+        self, env: dict[str, str], log: Path, name: str = "w1", concurrency: int = 1
+    ) -> None:
         self.log = log
         self._fh = open(log, "ab")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "celery", "-A", "worker.celery_app", "worker", "--loglevel=INFO",
-             f"--concurrency={concurrency}", "-n", f"{name}@%h", "--without-gossip", "--without-mingle"],
-            cwd=ROOT, env={**os.environ, **env}, stdout=self._fh, stderr=subprocess.STDOUT,
+            [
+                sys.executable,
+                "-m",
+                "celery",
+                "-A",
+                "worker.celery_app",
+                "worker",
+                "--loglevel=INFO",
+                f"--concurrency={concurrency}",
+                "-n",
+                f"{name}@%h",
+                "--without-gossip",
+                "--without-mingle",
+            ],
+            cwd=ROOT,
+            env={**os.environ, **env},
+            stdout=self._fh,
+            stderr=subprocess.STDOUT,
             start_new_session=True,  # its own process group: kill() takes the pool children too
         )
 
@@ -127,7 +150,9 @@ class Worker:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
-                raise RuntimeError(f"worker exited with {self.proc.returncode}:\n{self.log.read_text()}")
+                raise RuntimeError(
+                    f"worker exited with {self.proc.returncode}:\n{self.log.read_text()}"
+                )
             if " ready." in self.log.read_text(errors="replace"):
                 return self
             time.sleep(0.1)

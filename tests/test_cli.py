@@ -59,28 +59,53 @@ def test_release_angles() -> None:
 
 
 def test_sweep_runs_one_batch_and_reports_the_best() -> None:
-    out = run_json("sweep", "--preset", "gmh", "--vary", "t_w=0:0.15", "--vary",
-                   "tau_a1=2000:8000", "--n", "64", "--seed", "3")
+    out = run_json(
+        "sweep",
+        "--preset",
+        "gmh",
+        "--vary",
+        "t_w=0:0.15",
+        "--vary",
+        "tau_a1=2000:8000",
+        "--n",
+        "64",
+        "--seed",
+        "3",
+    )
     speeds = out["impact_speed"]
     assert len(speeds) == 64 and out["reached_ball"] == 64
     assert out["best"]["impact_speed"] == pytest.approx(max(speeds))
     assert 0.0 <= out["best"]["parameters"]["t_w"] <= 0.15
-    again = run_json("sweep", "--preset", "gmh", "--vary", "t_w=0:0.15", "--vary",
-                     "tau_a1=2000:8000", "--n", "64", "--seed", "3")
+    again = run_json(
+        "sweep",
+        "--preset",
+        "gmh",
+        "--vary",
+        "t_w=0:0.15",
+        "--vary",
+        "tau_a1=2000:8000",
+        "--n",
+        "64",
+        "--seed",
+        "3",
+    )
     assert again["impact_speed"] == speeds
 
 
-@pytest.mark.parametrize("args, message", [
-    (["simulate", "--preset", "tiger"], "unknown preset 'tiger'"),
-    (["simulate", "--preset", "gmh", "--set", "wings=2"], "unknown parameter 'wings'"),
-    (["simulate", "--preset", "gmh", "--set", "M_a=heavy"], "not a number"),
-    (["simulate", "--preset", "gmh", "--set", "M_a"], "expected NAME=VALUE"),
-    (["simulate", "--preset", "gmh", "--set", "M_a=-3"], "'M_a' = -3"),
-    (["simulate", "--preset", "gmh", "--sample", "5"], "--sample"),
-    (["release", "--preset", "gmh"], "needs an arm-club preset"),
-    (["sweep", "--preset", "gmh", "--vary", "t_w=0.2:0.1"], "LO must not exceed HI"),
-    (["sweep", "--preset", "gmh", "--vary", "nose=0:1"], "unknown parameter 'nose'"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["simulate", "--preset", "tiger"], "unknown preset 'tiger'"),
+        (["simulate", "--preset", "gmh", "--set", "wings=2"], "unknown parameter 'wings'"),
+        (["simulate", "--preset", "gmh", "--set", "M_a=heavy"], "not a number"),
+        (["simulate", "--preset", "gmh", "--set", "M_a"], "expected NAME=VALUE"),
+        (["simulate", "--preset", "gmh", "--set", "M_a=-3"], "'M_a' = -3"),
+        (["simulate", "--preset", "gmh", "--sample", "5"], "--sample"),
+        (["release", "--preset", "gmh"], "needs an arm-club preset"),
+        (["sweep", "--preset", "gmh", "--vary", "t_w=0.2:0.1"], "LO must not exceed HI"),
+        (["sweep", "--preset", "gmh", "--vary", "nose=0:1"], "unknown parameter 'nose'"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(args: list[str], message: str) -> None:
     result = runner.invoke(app, args)
     assert result.exit_code == 2
@@ -92,12 +117,18 @@ def test_bad_input_is_one_line_and_exit_2(args: list[str], message: str) -> None
 def test_installed_console_script_exit_status() -> None:
     """The real entry point, in a fresh interpreter: JSON on stdout, exit 2 on bad input."""
     downswing = str(Path(sys.executable).with_name("downswing"))
-    ok = subprocess.run([downswing, "simulate", "--preset", "bjh", "--json"],
-                        capture_output=True, text=True, timeout=120)
+    ok = subprocess.run(
+        [downswing, "simulate", "--preset", "bjh", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert ok.returncode == 0, ok.stderr
     assert math.isfinite(json.loads(ok.stdout)["impact_speed"])
-    bad = subprocess.run([downswing, "simulate", "--preset", "nope"],
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [downswing, "simulate", "--preset", "nope"], capture_output=True, text=True, timeout=120
+    )
     assert bad.returncode == 2
-    assert bad.stderr.strip().splitlines() == ["downswing: error: unknown preset 'nope' "
-                                               "(known: lampsas, lampsas-2b, bjh, gmh, gw)"]
+    assert bad.stderr.strip().splitlines() == [
+        "downswing: error: unknown preset 'nope' (known: lampsas, lampsas-2b, bjh, gmh, gw)"
+    ]

@@ -52,7 +52,7 @@ def test_energy_balance_on_swings_that_hit_the_stops(name: str) -> None:
     # The same kinetic energy from kinematics: run the batch integrator to the impact instant.
     b = simulate_batch(model, params, t_samples=np.array([ref.impact_time]))
     nb = int(row[G_NB])
-    th, om = b.states[0, 0, :nb], b.states[0, 0, nb:2 * nb]
+    th, om = b.states[0, 0, :nb], b.states[0, 0, nb : 2 * nb]
     ke, _ = _kinetic_and_height(row, th, om)
     assert ke == pytest.approx(ref.delta_kinetic, rel=1e-4)  # 2 ms RK4 state vs DOP853
 
@@ -74,7 +74,16 @@ def test_random_variations_match_reference() -> None:
     rng = np.random.default_rng(7)
     n = 12
     varied = dict(params)
-    for name in ("tau_smx", "tau_amx", "tau_wmx", "tau_a1", "z2", "z5", "theta_arm0", "theta_grip0"):
+    for name in (
+        "tau_smx",
+        "tau_amx",
+        "tau_wmx",
+        "tau_a1",
+        "z2",
+        "z5",
+        "theta_arm0",
+        "theta_grip0",
+    ):
         varied[name] = params[name] * rng.uniform(0.85, 1.15, n)
     b = simulate_batch(model, varied, n)
     rows = get_model(model).rows(varied, n)

@@ -30,7 +30,9 @@ NOISE_MM = 3.0
 WELL_DETERMINED = ("tau_smx", "tau_amx", "z2", "z5", "theta_arm0", "theta_grip0")
 
 
-def perturbed(params: dict[str, float], names: tuple[str, ...], fraction: float = 0.2) -> dict[str, float]:
+def perturbed(
+    params: dict[str, float], names: tuple[str, ...], fraction: float = 0.2
+) -> dict[str, float]:
     """Every free parameter off by ±fraction, signs alternating down the vector."""
     out = dict(params)
     for i, name in enumerate(names):
@@ -40,7 +42,9 @@ def perturbed(params: dict[str, float], names: tuple[str, ...], fraction: float 
 
 def truth_cost(model: str, params: dict[str, float], rec, result) -> float:
     ev = Evaluator(model, params, Tracker(), t_samples=np.asarray(rec.t), t_post=T_POST)
-    res = Residuals(ev, rec, result.shoulder_impact["target"], result.shoulder_impact["weight_mm_per_rad"])
+    res = Residuals(
+        ev, rec, result.shoulder_impact["target"], result.shoulder_impact["weight_mm_per_rad"]
+    )
     space = Space.of(FREE[model], RANGES)
     r = res(space.names, space.vector(params)[None, :])[0]
     return 0.5 * float(r @ r)
@@ -59,13 +63,17 @@ def golfer_fits():
 @pytest.mark.parametrize("golfer", ["bjh", "gmh", "gw"])
 def test_fit_recovers_golfer(golfer_fits, golfer):
     model, params, rec, result = golfer_fits[golfer]
-    print(f"\n{golfer}: rms {result.rms_residual_mm:.3f} mm, speed {result.impact_speed:.3f} m/s, "
-          f"{result.n_simulations} simulations, {result.wall_time_s:.2f} s")
+    print(
+        f"\n{golfer}: rms {result.rms_residual_mm:.3f} mm, speed {result.impact_speed:.3f} m/s, "
+        f"{result.n_simulations} simulations, {result.wall_time_s:.2f} s"
+    )
     for name in VECTOR_NAMES:
         sigma = result.uncertainties[name]
-        print(f"  {name:12s} true {params[name]:11.4f}  fitted {result.parameters[name]:11.4f}  "
-              f"sigma {'-' if sigma is None else f'{sigma:.4g}':>9}"
-              f"{'  *' if name in result.poorly_identified else ''}")
+        print(
+            f"  {name:12s} true {params[name]:11.4f}  fitted {result.parameters[name]:11.4f}  "
+            f"sigma {'-' if sigma is None else f'{sigma:.4g}':>9}"
+            f"{'  *' if name in result.poorly_identified else ''}"
+        )
     assert abs(result.rms_residual_mm / NOISE_MM - 1.0) < 0.2
     assert result.cost <= truth_cost(model, params, rec, result) * (1 + 1e-6)
     true_speed = simulate(model, params).impact_speed
@@ -83,9 +91,20 @@ def test_fit_recovers_golfer(golfer_fits, golfer):
 def test_fit_result_json(golfer_fits):
     *_, result = golfer_fits["gmh"]
     d = json.loads(json.dumps(result.to_dict()))
-    for key in ("model", "parameters", "uncertainties", "poorly_identified", "rms_residual_mm",
-                "residuals_mm", "impact_speed", "impact_time", "history", "fitted",
-                "n_simulations", "wall_time_s"):
+    for key in (
+        "model",
+        "parameters",
+        "uncertainties",
+        "poorly_identified",
+        "rms_residual_mm",
+        "residuals_mm",
+        "impact_speed",
+        "impact_time",
+        "history",
+        "fitted",
+        "n_simulations",
+        "wall_time_s",
+    ):
         assert key in d, key
     assert set(d["uncertainties"]) == set(VECTOR_NAMES)
     assert len(d["residuals_mm"]["wrist"]) == len(d["residuals_mm"]["t"]) == len(d["fitted"]["t"])
@@ -120,9 +139,11 @@ def test_shoulder_constraint_influence(golfer_fits):
         r = fit(rec, model, start=base.parameters, shoulder_impact=target)
         dv = 100.0 * (r.impact_speed / base.impact_speed - 1.0)
         moved = {n: 100.0 * (r.parameters[n] / base.parameters[n] - 1.0) for n in WELL_DETERMINED}
-        print(f"\ntheta_s* = {target:+.1f} rad: speed {dv:+.3f} %, shoulder at impact "
-              f"{r.shoulder_impact['fitted']:.4f} rad (base {base.shoulder_impact['fitted']:.4f}), "
-              + ", ".join(f"{n} {v:+.2f} %" for n, v in moved.items()))
+        print(
+            f"\ntheta_s* = {target:+.1f} rad: speed {dv:+.3f} %, shoulder at impact "
+            f"{r.shoulder_impact['fitted']:.4f} rad (base {base.shoulder_impact['fitted']:.4f}), "
+            + ", ".join(f"{n} {v:+.2f} %" for n, v in moved.items())
+        )
         assert abs(dv) < 0.5
         assert abs(r.shoulder_impact["fitted"] - base.shoulder_impact["fitted"]) < 0.05
         assert all(abs(v) < 1.0 for v in moved.values())
@@ -130,8 +151,17 @@ def test_shoulder_constraint_influence(golfer_fits):
 
 def test_arm_club_flex_fit():
     """Section 2(c): τa0, τa1, τa2, τ_wmx, t_w and Q(1), Q(2) fitted to arm and club angles."""
-    truth = {**TABLE_3_COMMON, **TABLE_3["gmh"], "tau_a0": 60.0, "tau_a1": 900.0, "tau_a2": -500.0,
-             "tau_wmx": 25.0, "t_w": 0.12, "theta_a0": -2.6, "theta_w0": -1.9}
+    truth = {
+        **TABLE_3_COMMON,
+        **TABLE_3["gmh"],
+        "tau_a0": 60.0,
+        "tau_a1": 900.0,
+        "tau_a2": -500.0,
+        "tau_wmx": 25.0,
+        "t_w": 0.12,
+        "theta_a0": -2.6,
+        "theta_w0": -1.9,
+    }
     rec = synthesize("arm-club-flex", truth, noise_mm=NOISE_MM, seed=1)
     result = fit(rec, "arm-club-flex", start=perturbed(truth, ARM_CLUB_FREE))
     assert abs(result.rms_residual_mm / NOISE_MM - 1.0) < 0.2

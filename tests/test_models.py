@@ -10,15 +10,18 @@ from sim.presets import PRESETS, preset, standard_man
 from sim.simulate import simulate, simulate_batch
 
 
-@pytest.mark.parametrize("bad, message", [
-    ({"M_a": -1.0}, "'M_a' = -1"),
-    ({"I_c": 0.0}, "'I_c' = 0"),
-    ({"z2": math.nan}, "'z2' = nan"),
-    ({"phi": 2.0}, "'phi' = 2"),
-    ({"C_w": -5.0}, "'C_w' = -5"),
-    ({"theta_wlim": -2.0}, "violates its stop 'theta_wlim'"),
-    ({"bogus": 1.0}, "unknown parameter 'bogus'"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"M_a": -1.0}, "'M_a' = -1"),
+        ({"I_c": 0.0}, "'I_c' = 0"),
+        ({"z2": math.nan}, "'z2' = nan"),
+        ({"phi": 2.0}, "'phi' = 2"),
+        ({"C_w": -5.0}, "'C_w' = -5"),
+        ({"theta_wlim": -2.0}, "violates its stop 'theta_wlim'"),
+        ({"bogus": 1.0}, "unknown parameter 'bogus'"),
+    ],
+)
 def test_invalid_parameters_raise_a_clear_error(bad: dict, message: str) -> None:
     model, params = preset("lampsas")
     with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
@@ -76,7 +79,9 @@ def test_shoulder_arm_club_geometry() -> None:
     arm = np.hypot(hist["wrist_y"] - hist["shoulder_y"], hist["wrist_z"] - hist["shoulder_z"])
     np.testing.assert_allclose(shoulder, params["y1"], atol=1e-12)
     np.testing.assert_allclose(arm, -params["z2"], atol=1e-12)
-    club0 = math.hypot(hist["head_y"][0] - hist["wrist_y"][0], hist["head_z"][0] - hist["wrist_z"][0])
+    club0 = math.hypot(
+        hist["head_y"][0] - hist["wrist_y"][0], hist["head_z"][0] - hist["wrist_z"][0]
+    )
     assert club0 == pytest.approx(-params["z5"], abs=1e-12)
     # Starting shoulder turn −π/2 puts the left shoulder down the plane from the hub.
     assert hist["shoulder_y"][0] == pytest.approx(0.0, abs=1e-12)
@@ -89,12 +94,17 @@ def test_torque_laws_follow_the_paper() -> None:
     model, params = preset("gmh")
     h = simulate(model, params, sample=0.01).history
     t = h["t"]
-    expected_s = np.clip(params["tau_smx"] * np.tanh(100 * t)
-                         + params["tau_s2"] * np.maximum(t - params["t_s"], 0), -185.54, 185.54)
+    expected_s = np.clip(
+        params["tau_smx"] * np.tanh(100 * t) + params["tau_s2"] * np.maximum(t - params["t_s"], 0),
+        -185.54,
+        185.54,
+    )
     np.testing.assert_allclose(h["tau_s"], expected_s, atol=1e-9)
     expected_a = np.clip(np.minimum(params["tau_a1"] * t, params["tau_amx"]), -162.04, 162.04)
     np.testing.assert_allclose(h["tau_a"], expected_a, atol=1e-9)
-    np.testing.assert_allclose(h["tau_w"], params["tau_wmx"] * np.tanh(100 * (t - params["t_w"])), atol=1e-9)
+    np.testing.assert_allclose(
+        h["tau_w"], params["tau_wmx"] * np.tanh(100 * (t - params["t_w"])), atol=1e-9
+    )
     model, params = preset("lampsas-2b")
     h = simulate(model, params, sample=0.01).history
     np.testing.assert_allclose(h["tau_a"], np.minimum(16236 * h["t"], 265.0), atol=1e-9)
@@ -127,8 +137,17 @@ def test_models_are_registered() -> None:
     assert set(MODELS) == {"arm-club", "arm-club-flex", "shoulder-arm-club"}
     from sim.presets import TABLE_3, TABLE_3_COMMON
 
-    flex = {**TABLE_3["gmh"], **TABLE_3_COMMON, "theta_a0": -2.6, "theta_w0": -2.0,
-            "tau_a0": 0.0, "tau_a1": 2000.0, "tau_amx": 180.0, "tau_wmx": 30.0, "t_w": 0.1}
+    flex = {
+        **TABLE_3["gmh"],
+        **TABLE_3_COMMON,
+        "theta_a0": -2.6,
+        "theta_w0": -2.0,
+        "tau_a0": 0.0,
+        "tau_a1": 2000.0,
+        "tau_amx": 180.0,
+        "tau_wmx": 30.0,
+        "t_w": 0.1,
+    }
     result = simulate("arm-club-flex", flex, sample=0.01)
     assert result.reached_ball and 30.0 < result.impact_speed < 60.0
     # The flexible shaft really bends: the shaft spring carries torque during the swing.

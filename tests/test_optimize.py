@@ -23,8 +23,10 @@ PAPER_GAIN = {"bjh": 1.8, "gmh": 6.5, "gw": 3.3}
 def test_section_2b():
     model, params = preset("lampsas-2b")
     r = optimize(model, params, "paper")
-    print(f"\n2(b): t_w {r.parameters['t_w']:.4f} s, tau_a1 {r.parameters['tau_a1']:.0f} N m/s, "
-          f"v {r.impact_speed:.3f} m/s (paper 0.140 s, 16236, 65.69)")
+    print(
+        f"\n2(b): t_w {r.parameters['t_w']:.4f} s, tau_a1 {r.parameters['tau_a1']:.0f} N m/s, "
+        f"v {r.impact_speed:.3f} m/s (paper 0.140 s, 16236, 65.69)"
+    )
     assert abs(r.parameters["t_w"] - 0.140) < 0.005
     assert r.impact_speed >= 65.5
 
@@ -34,10 +36,12 @@ def test_golfer_gain(golfer):
     model, params = preset(golfer)
     r = optimize(model, params, "paper")
     a1, tw, v = PAPER_NEAR_OPTIMAL[golfer]
-    print(f"\n{golfer}: tau_a1 {r.parameters['tau_a1']:.0f} (paper {a1:.0f}), t_w "
-          f"{r.parameters['t_w']:.4f} (paper {tw}), v {r.impact_speed:.2f} (paper {v}), gain "
-          f"{r.gain_percent:.1f} % (paper {PAPER_GAIN[golfer]} %), {r.n_simulations} sims, "
-          f"{r.wall_time_s:.2f} s")
+    print(
+        f"\n{golfer}: tau_a1 {r.parameters['tau_a1']:.0f} (paper {a1:.0f}), t_w "
+        f"{r.parameters['t_w']:.4f} (paper {tw}), v {r.impact_speed:.2f} (paper {v}), gain "
+        f"{r.gain_percent:.1f} % (paper {PAPER_GAIN[golfer]} %), {r.n_simulations} sims, "
+        f"{r.wall_time_s:.2f} s"
+    )
     assert r.gain_percent > 0.0
     assert abs(r.shoulder_impact - r.shoulder_bound) < 1e-3
     d = json.loads(json.dumps(r.to_dict()))

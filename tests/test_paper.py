@@ -46,7 +46,8 @@ def test_simulated_release_agrees_with_closed_form(l: float) -> None:
     assert simulated_release(l, "ramp") == pytest.approx(closed.theta_release_ramp(), rel=3e-3)
     # Irrespective of the torque level, as section 1 says.
     assert simulated_release(l, "step", level=250.0) == pytest.approx(
-        closed.theta_release_step(), rel=3e-3)
+        closed.theta_release_step(), rel=3e-3
+    )
 
 
 def test_section_2b_optimum_speed() -> None:
@@ -79,7 +80,9 @@ def test_similarity_is_exact(name: str) -> None:
     scaled = scale(model, params, L)
     base = impact_speed(model, params)
     assert impact_speed(model, scaled) / base == pytest.approx(1.1, rel=1e-4)
-    assert impact_speed(model, scaled, h=STEP * math.sqrt(L)) / base == pytest.approx(1.1, rel=1e-10)
+    assert impact_speed(model, scaled, h=STEP * math.sqrt(L)) / base == pytest.approx(
+        1.1, rel=1e-10
+    )
 
 
 @pytest.mark.parametrize("name", ["lampsas-2b", "bjh", "gmh", "gw"])
@@ -105,12 +108,20 @@ def test_torque_factoring_with_times_scaled_is_exact() -> None:
     spec = get_model(model).parameters
     base = impact_speed(model, params)
     f = 0.6
-    power = {"N m": 1.0, "N m/rad": 1.0, "N m/s": 1.5, "N m s/rad": 0.5, "s": -0.5,
-             "1/s": 0.5, "m/s^2": 1.0}
+    power = {
+        "N m": 1.0,
+        "N m/rad": 1.0,
+        "N m/s": 1.5,
+        "N m s/rad": 0.5,
+        "s": -0.5,
+        "1/s": 0.5,
+        "m/s^2": 1.0,
+    }
     table = get_model(model).table(params)
     factored = {k: v * f ** power.get(spec[k].unit, 0.0) for k, v in table.items()}
     assert impact_speed(model, factored, h=STEP / math.sqrt(f)) / base == pytest.approx(
-        math.sqrt(f), rel=1e-9)
+        math.sqrt(f), rel=1e-9
+    )
 
 
 @pytest.mark.parametrize("golfer", ["bjh", "gmh", "gw"])

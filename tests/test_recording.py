@@ -107,8 +107,13 @@ def test_with_noise_is_seeded_and_leaves_the_original():
     a, b = rec.with_noise(0.003, seed=1), rec.with_noise(0.003, seed=1)
     assert np.array_equal(a.club, b.club)
     assert not np.array_equal(a.club, rec.with_noise(0.003, seed=2).club)
-    d = np.concatenate([(a.wrist - rec.wrist).ravel(), (a.club - rec.club).ravel(),
-                        (a.shoulder - rec.shoulder).ravel()])
+    d = np.concatenate(
+        [
+            (a.wrist - rec.wrist).ravel(),
+            (a.club - rec.club).ravel(),
+            (a.shoulder - rec.shoulder).ravel(),
+        ]
+    )
     # 2400 normal draws: the sample sd is within 3 % (about 2 standard errors) of sigma.
     assert np.std(d) == pytest.approx(0.003, rel=0.03)
     assert np.array_equal(a.t, rec.t) and rec.wrist.flags.writeable is False
@@ -142,15 +147,22 @@ def test_missing_unknown_duplicate_and_half_pair_columns():
     lines = csv_rows(swing())
 
     def with_header(header):
-        return "\n".join([header] + [",".join(r.split(",")[: len(header.split(","))])
-                                     for r in lines[1:]])
+        return "\n".join(
+            [header] + [",".join(r.split(",")[: len(header.split(","))]) for r in lines[1:]]
+        )
 
     raises(lambda: Recording.from_csv(with_header("t,wrist_y,wrist_z,club_y")), None, "club_z")
-    err = raises(lambda: Recording.from_csv(
-        with_header("t,wrist_y,wrist_z,club_y,club_z,elbow_y,elbow_z")), None, "elbow_y, elbow_z")
+    err = raises(
+        lambda: Recording.from_csv(with_header("t,wrist_y,wrist_z,club_y,club_z,elbow_y,elbow_z")),
+        None,
+        "elbow_y, elbow_z",
+    )
     assert "unknown" in str(err)
-    raises(lambda: Recording.from_csv(
-        with_header("t,wrist_y,wrist_z,club_y,club_z,shoulder_y")), None, "shoulder_z")
+    raises(
+        lambda: Recording.from_csv(with_header("t,wrist_y,wrist_z,club_y,club_z,shoulder_y")),
+        None,
+        "shoulder_z",
+    )
     duplicate = with_header("t,wrist_y,wrist_z,club_y,club_y")
     raises(lambda: Recording.from_csv(duplicate), None, "club_y")
     raises(lambda: Recording.from_csv(""), None, None)
@@ -321,8 +333,16 @@ def test_plane_fit_recovers_phi_and_coordinates_with_hub():
 
 def test_plane_fit_origin_from_shoulder_circle():
     t, wrist, club, shoulder, _, rec = planar_markers(yaw=-0.3)
-    fit = Recording.from_json({"t": t.tolist(), "markers": {
-        "wrist": wrist.tolist(), "club": club.tolist(), "shoulder": shoulder.tolist()}})
+    fit = Recording.from_json(
+        {
+            "t": t.tolist(),
+            "markers": {
+                "wrist": wrist.tolist(),
+                "club": club.tolist(),
+                "shoulder": shoulder.tolist(),
+            },
+        }
+    )
     # The shoulder traces an exact circle about n0, so the algebraic fit is exact (rounding).
     assert abs(fit.phi - PHI) < 1e-9
     assert_same_in_plane(fit, rec, 1e-9)
@@ -374,14 +394,20 @@ def test_plane_fit_rejects_mislabelled_lab_axes():
 
 def test_plane_fit_json_errors():
     t, wrist, club, shoulder, hub, _ = planar_markers()
-    obj = {"t": t.tolist(), "markers": {"wrist": wrist.tolist(), "club": club.tolist()},
-           "hub": hub.tolist()}
+    obj = {
+        "t": t.tolist(),
+        "markers": {"wrist": wrist.tolist(), "club": club.tolist()},
+        "hub": hub.tolist(),
+    }
     Recording.from_json(obj)
     raises(lambda: Recording.from_json(dict(obj, markers={"wrist": wrist.tolist()})), None, "club")
     bad = wrist.tolist()
     bad[4] = [0.1, "x", 0.2]
-    raises(lambda: Recording.from_json(dict(obj, markers={"wrist": bad, "club": club.tolist()})),
-           5, "wrist")
+    raises(
+        lambda: Recording.from_json(dict(obj, markers={"wrist": bad, "club": club.tolist()})),
+        5,
+        "wrist",
+    )
     raises(lambda: Recording.from_json(dict(obj, hub=[0.0, 1.0])), None, "hub")
     raises(lambda: Recording.from_json(dict(obj, t=obj["t"][:-1])), 60, "wrist")
 
@@ -433,15 +459,18 @@ def recordings(draw):
         theta_s = np.array(draw(st.lists(angle, min_size=n, max_size=n)))
         shoulder = draw(st.floats(0.0, 0.25)) * direction(theta_s)
     wrist = (0.0 if shoulder is None else shoulder) + arm * direction(theta_a)
-    return Recording(t=t0 + dt * np.arange(n), wrist=wrist,
-                     club=wrist + club * direction(theta_c), shoulder=shoulder)
+    return Recording(
+        t=t0 + dt * np.arange(n),
+        wrist=wrist,
+        club=wrist + club * direction(theta_c),
+        shoulder=shoulder,
+    )
 
 
 @settings(max_examples=60, deadline=None)
 @given(recordings())
 def test_round_trips_of_random_valid_recordings(rec):
-    for back in (Recording.from_csv(rec.to_csv()),
-                 Recording.from_json(json.dumps(rec.to_json()))):
+    for back in (Recording.from_csv(rec.to_csv()), Recording.from_json(json.dumps(rec.to_json()))):
         for name in ("t", "wrist", "club"):
             assert np.array_equal(getattr(back, name), getattr(rec, name))
         assert (rec.shoulder is None) == (back.shoulder is None)

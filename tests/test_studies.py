@@ -19,8 +19,10 @@ def test_factoring_follows_sqrt_law():
     (figure 16's points sit off the curves by about this much)."""
     out = run_study("factoring", *preset("gmh"))
     for row in out["rows"]:
-        print(f"\nf {row['factor']}: v {row['impact_speed']:.2f} ratio {row['speed_ratio']:.4f} "
-              f"(sqrt {row['sqrt_factor']:.4f}), duration ratio {row['duration_ratio']:.4f}")
+        print(
+            f"\nf {row['factor']}: v {row['impact_speed']:.2f} ratio {row['speed_ratio']:.4f} "
+            f"(sqrt {row['sqrt_factor']:.4f}), duration ratio {row['duration_ratio']:.4f}"
+        )
         assert abs(row["speed_ratio"] / math.sqrt(row["factor"]) - 1.0) < 0.03
         assert abs(row["duration_ratio"] * math.sqrt(row["factor"]) - 1.0) < 0.05
     json.dumps(out)

@@ -36,28 +36,39 @@ def requeue_lost(celery, node: str | None, include_queued: bool) -> list[int]:
     settings = get_settings()
     now = utcnow()
     stale = now - dt.timedelta(seconds=settings.stale_after)
-    lost = and_(Job.status == JobStatus.running, or_(Job.heartbeat_at < stale, Job.heartbeat_at.is_(None)))
+    lost = and_(
+        Job.status == JobStatus.running, or_(Job.heartbeat_at < stale, Job.heartbeat_at.is_(None))
+    )
     if node is not None:
         lost = or_(lost, and_(Job.status == JobStatus.running, Job.worker == node))
     requeued: list[int] = []
     with Session(get_engine(settings)) as s:
         for job in s.exec(select(Job).where(lost)).all():
             if job.attempts >= settings.job_max_attempts:
-                values = dict(status=JobStatus.failed, finished_at=now,
-                              error=f"gave up after {job.attempts} attempts: the worker running it "
-                                    "was lost each time")
+                values = dict(
+                    status=JobStatus.failed,
+                    finished_at=now,
+                    error=f"gave up after {job.attempts} attempts: the worker running it "
+                    "was lost each time",
+                )
             else:
                 values = dict(status=JobStatus.queued, message="re-queued: its worker was lost")
             # Conditional on the row being unchanged since we read it, against a racing worker.
-            n = s.exec(update(Job).where(Job.id == job.id, Job.status == JobStatus.running,
-                                         Job.task_id == job.task_id).values(**values)).rowcount
+            n = s.exec(
+                update(Job)
+                .where(
+                    Job.id == job.id, Job.status == JobStatus.running, Job.task_id == job.task_id
+                )
+                .values(**values)
+            ).rowcount
             s.commit()
             if n and values["status"] == JobStatus.queued:
                 requeued.append(job.id)
         if include_queued:
             cutoff = now - dt.timedelta(seconds=1)
-            requeued += s.exec(select(Job.id).where(Job.status == JobStatus.queued,
-                                                    Job.created_at < cutoff)).all()
+            requeued += s.exec(
+                select(Job.id).where(Job.status == JobStatus.queued, Job.created_at < cutoff)
+            ).all()
     for job_id in requeued:
         send_job(celery, job_id)
     if requeued:
@@ -69,19 +80,20 @@ def _watch(celery, node: str) -> None:
     settings = get_settings()
     try:
         requeue_lost(celery, node, include_queued=True)
-    except Exception:  # noqa: BLE001 - recovery must never take the worker down
+    except Exception:
         log.exception("recovery at start failed")
     while not _stop.wait(settings.heartbeat_interval):
         try:
             requeue_lost(celery, None, include_queued=False)
-        except Exception:  # noqa: BLE001
+        except Exception:
             log.exception("recovery pass failed")
 
 
 @worker_ready.connect
 def _on_ready(sender, **_kwargs) -> None:
-    threading.Thread(target=_watch, args=(sender.app, sender.hostname), name="downswing-recovery",
-                     daemon=True).start()
+    threading.Thread(
+        target=_watch, args=(sender.app, sender.hostname), name="downswing-recovery", daemon=True
+    ).start()
 
 
 @worker_shutdown.connect

@@ -22,12 +22,11 @@ from sqlalchemy import and_, delete, or_, update
 from sqlalchemy.exc import OperationalError
 from sqlmodel import Session, select
 
-from sim.progress import Cancelled
-
 from app import arrays
 from app.core.config import Settings
 from app.db import get_engine
 from app.models import Golfer, Job, JobStatus, Result, Swing, utcnow
+from sim.progress import Cancelled
 
 log = logging.getLogger(__name__)
 
@@ -47,7 +46,9 @@ class JobRunner:
 
     # -- row helpers ---------------------------------------------------------------------------
     def _mine(self):
-        return and_(Job.id == self.job_id, Job.task_id == self.task_id, Job.status == JobStatus.running)
+        return and_(
+            Job.id == self.job_id, Job.task_id == self.task_id, Job.status == JobStatus.running
+        )
 
     def _update_mine(self, **values: Any) -> bool:
         with Session(self.engine) as s:
@@ -60,7 +61,10 @@ class JobRunner:
         stale = now - dt.timedelta(seconds=self.settings.stale_after)
         claimable = or_(
             Job.status == JobStatus.queued,
-            and_(Job.status == JobStatus.running, or_(Job.task_id == self.task_id, Job.heartbeat_at < stale)),
+            and_(
+                Job.status == JobStatus.running,
+                or_(Job.task_id == self.task_id, Job.heartbeat_at < stale),
+            ),
         )
         with Session(self.engine) as s:
             n = s.exec(
@@ -85,8 +89,11 @@ class JobRunner:
         with Session(self.engine) as s:
             job = s.get(Job, self.job_id)
             if job.attempts > self.settings.job_max_attempts:
-                self._finish(JobStatus.failed, error=f"gave up after {job.attempts - 1} attempts: "
-                             "the worker running it was lost each time")
+                self._finish(
+                    JobStatus.failed,
+                    error=f"gave up after {job.attempts - 1} attempts: "
+                    "the worker running it was lost each time",
+                )
                 return {"job_id": self.job_id, "status": JobStatus.failed}
             if job.started_at is None:
                 job.started_at = utcnow()
@@ -95,15 +102,19 @@ class JobRunner:
             swing, golfer = s.get(Swing, job.swing_id), s.get(Golfer, job.golfer_id)
             kind, options = job.kind, dict(job.options)
 
-        beat = threading.Thread(target=self._heartbeat, name=f"job-{self.job_id}-heartbeat", daemon=True)
+        beat = threading.Thread(
+            target=self._heartbeat, name=f"job-{self.job_id}-heartbeat", daemon=True
+        )
         beat.start()
         try:
             result = self._compute(kind, options, swing, golfer)
         except OperationalError:
             raise  # transient (database away): the task retries and re-claims under its task id
         except SoftTimeLimitExceeded:
-            self._finish(JobStatus.failed, error=f"stopped at the soft time limit of "
-                         f"{self.settings.job_soft_time_limit:g} s")
+            self._finish(
+                JobStatus.failed,
+                error=f"stopped at the soft time limit of {self.settings.job_soft_time_limit:g} s",
+            )
             return {"job_id": self.job_id, "status": JobStatus.failed}
         except Exception as exc:  # noqa: BLE001 - any failure of the numerics is the job's outcome
             if isinstance(exc, Cancelled) or self._cancel.is_set():
@@ -125,13 +136,18 @@ class JobRunner:
                 return "job no longer exists"
             if job.status == JobStatus.queued and job.cancel_requested:
                 # Cancelled before any worker took it: this delivery records the outcome.
-                s.exec(update(Job).where(Job.id == self.job_id, Job.status == JobStatus.queued)
-                       .values(status=JobStatus.cancelled, finished_at=utcnow(), message="cancelled"))
+                s.exec(
+                    update(Job)
+                    .where(Job.id == self.job_id, Job.status == JobStatus.queued)
+                    .values(status=JobStatus.cancelled, finished_at=utcnow(), message="cancelled")
+                )
                 s.commit()
                 return "cancelled before it started"
             return f"job is {job.status} under another delivery"
 
-    def _compute(self, kind: str, options: dict[str, Any], swing: Swing, golfer: Golfer) -> dict[str, Any]:
+    def _compute(
+        self, kind: str, options: dict[str, Any], swing: Swing, golfer: Golfer
+    ) -> dict[str, Any]:
         # Budget: the caller's, never beyond the soft limit, so sim returns its best in time.
         ceiling = 0.9 * self.settings.job_soft_time_limit
         budget = min(float(options.get("time_budget") or ceiling), ceiling)
@@ -141,13 +157,25 @@ class JobRunner:
 
             model = options.get("model", "shoulder-arm-club")
             # The golfer's scaled standard man is the natural starting point for his body.
-            start = dict(golfer.parameters) if model == "shoulder-arm-club" and golfer.parameters else None
-            out = fit(recording_of(swing), model=model, start=start, seed=int(options.get("seed", 0)), **common)
+            start = (
+                dict(golfer.parameters)
+                if model == "shoulder-arm-club" and golfer.parameters
+                else None
+            )
+            out = fit(
+                recording_of(swing),
+                model=model,
+                start=start,
+                seed=int(options.get("seed", 0)),
+                **common,
+            )
         elif kind == "optimize":
             from sim.optimize import optimize
 
             fitted = options["fit"]
-            out = optimize(fitted["model"], fitted["parameters"], free=options.get("free", "paper"), **common)
+            out = optimize(
+                fitted["model"], fitted["parameters"], free=options.get("free", "paper"), **common
+            )
         elif kind == "study":
             from sim.studies import run_study
 
@@ -175,7 +203,9 @@ class JobRunner:
         try:
             with Session(self.engine) as s:
                 row = s.exec(
-                    update(Job).where(self._mine()).values(heartbeat_at=utcnow(), **values)
+                    update(Job)
+                    .where(self._mine())
+                    .values(heartbeat_at=utcnow(), **values)
                     .returning(Job.cancel_requested)
                 ).first()
                 s.commit()
@@ -186,7 +216,9 @@ class JobRunner:
             self._cancel.set()  # cancelled, deleted, or taken over: stop at the next check
 
     # -- outcomes ------------------------------------------------------------------------------
-    def _finish(self, status: JobStatus, error: str | None = None, message: str | None = None) -> None:
+    def _finish(
+        self, status: JobStatus, error: str | None = None, message: str | None = None
+    ) -> None:
         values: dict[str, Any] = {"status": status, "finished_at": utcnow(), "error": error}
         if message is not None:
             values["message"] = message
@@ -201,9 +233,18 @@ class JobRunner:
             if claimed is None:
                 return  # cancelled or deleted while finishing: nothing to record
             s.exec(delete(Result).where(Result.job_id == self.job_id))
-            s.add(Result(job_id=self.job_id, swing_id=swing.id, golfer_id=swing.golfer_id,
-                         coach_id=swing.coach_id, kind=kind, summary=summary, arrays=blob,
-                         impact_speed=float(speed) if isinstance(speed, (int, float)) else None))
+            s.add(
+                Result(
+                    job_id=self.job_id,
+                    swing_id=swing.id,
+                    golfer_id=swing.golfer_id,
+                    coach_id=swing.coach_id,
+                    kind=kind,
+                    summary=summary,
+                    arrays=blob,
+                    impact_speed=float(speed) if isinstance(speed, (int, float)) else None,
+                )
+            )
             claimed.status = JobStatus.succeeded
             claimed.progress = 1.0
             claimed.message = "done"
@@ -218,6 +259,10 @@ def recording_of(swing: Swing):
 
     data = arrays.load_arrays(swing.samples)
     return Recording(
-        t=data["t"], wrist=data["wrist"], club=data["club"], shoulder=data.get("shoulder"),
-        phi=swing.phi, plane_residual_mm=swing.plane_residual_mm,
+        t=data["t"],
+        wrist=data["wrist"],
+        club=data["club"],
+        shoulder=data.get("shoulder"),
+        phi=swing.phi,
+        plane_residual_mm=swing.plane_residual_mm,
     )

@@ -24,4 +24,6 @@ from worker.runner import JobRunner
     max_retries=5,
 )
 def run_job(self, job_id: int) -> dict[str, Any]:
-    return JobRunner(get_settings(), job_id, task_id=self.request.id, worker=self.request.hostname).run()
+    return JobRunner(
+        get_settings(), job_id, task_id=self.request.id, worker=self.request.hostname
+    ).run()

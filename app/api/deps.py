@@ -40,13 +40,17 @@ Credentials = Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
 
 
 def _unauthorized(detail: str) -> HTTPException:
-    return HTTPException(status.HTTP_401_UNAUTHORIZED, detail, headers={"WWW-Authenticate": "Bearer"})
+    return HTTPException(
+        status.HTTP_401_UNAUTHORIZED, detail, headers={"WWW-Authenticate": "Bearer"}
+    )
 
 
 def current_coach(session: SessionDep, credentials: Credentials) -> Coach:
     if credentials is None:
         raise _unauthorized("missing Authorization: Bearer <token> header")
-    coach = session.exec(select(Coach).where(Coach.token_hash == hash_token(credentials.credentials))).first()
+    coach = session.exec(
+        select(Coach).where(Coach.token_hash == hash_token(credentials.credentials))
+    ).first()
     # End the read transaction now: on SQLite every transaction holds the write lock (see
     # app.db), and the route may next await a request body with this session idle.
     session.commit()
@@ -57,9 +61,11 @@ def current_coach(session: SessionDep, credentials: Credentials) -> Coach:
 
 def require_admin(settings: SettingsDep, credentials: Credentials) -> None:
     if settings.admin_token is None:
-        raise HTTPException(status.HTTP_403_FORBIDDEN,
-                            "creating coaches over HTTP is disabled: DOWNSWING_ADMIN_TOKEN is not set "
-                            "(use `downswing coach create NAME`)")
+        raise HTTPException(
+            status.HTTP_403_FORBIDDEN,
+            "creating coaches over HTTP is disabled: DOWNSWING_ADMIN_TOKEN is not set "
+            "(use `downswing coach create NAME`)",
+        )
     if credentials is None:
         raise _unauthorized("missing Authorization: Bearer <admin token> header")
     if not hmac.compare_digest(credentials.credentials.encode(), settings.admin_token.encode()):

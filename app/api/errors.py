@@ -26,12 +26,19 @@ def owned(session: Session, table: type[T], id_: int, coach: Coach) -> T:
     return row
 
 
-def invalid(loc: tuple[str | int, ...], msg: str, type_: str = "value_error", **extra: Any) -> RequestValidationError:
+def invalid(
+    loc: tuple[str | int, ...], msg: str, type_: str = "value_error", **extra: Any
+) -> RequestValidationError:
     """A 422 in FastAPI's own shape: ``{"detail": [{"loc", "msg", "type", ...}]}``."""
     return RequestValidationError([{"loc": loc, "msg": msg, "type": type_, **extra}])
 
 
-def from_pydantic(exc: ValidationError, prefix: tuple[str, ...] = ("body",)) -> RequestValidationError:
+def from_pydantic(
+    exc: ValidationError, prefix: tuple[str, ...] = ("body",)
+) -> RequestValidationError:
     return RequestValidationError(
-        [{"loc": prefix + tuple(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+        [
+            {"loc": prefix + tuple(e["loc"]), "msg": e["msg"], "type": e["type"]}
+            for e in exc.errors()
+        ]
     )

@@ -13,13 +13,21 @@ from app.schemas import ResultPublic, SwingDetail, SwingPublic
 
 def result_public(result: Result, include_arrays: bool) -> ResultPublic:
     data = arrays.unpack(result.summary, result.arrays) if include_arrays else result.summary
-    return ResultPublic(id=result.id, job_id=result.job_id, swing_id=result.swing_id,
-                        golfer_id=result.golfer_id, kind=result.kind, impact_speed=result.impact_speed,
-                        created_at=result.created_at, data=data)
+    return ResultPublic(
+        id=result.id,
+        job_id=result.job_id,
+        swing_id=result.swing_id,
+        golfer_id=result.golfer_id,
+        kind=result.kind,
+        impact_speed=result.impact_speed,
+        created_at=result.created_at,
+        data=data,
+    )
 
 
-def results_where(session: Session, owner: Any, kind: str | None,
-                  include_arrays: bool) -> list[ResultPublic]:
+def results_where(
+    session: Session, owner: Any, kind: str | None, include_arrays: bool
+) -> list[ResultPublic]:
     """Results matching ``owner`` (a column condition: one swing's, one golfer's), newest first."""
     q = select(Result).where(owner).order_by(col(Result.id).desc())
     if kind:

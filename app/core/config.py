@@ -12,23 +12,34 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="DOWNSWING_", env_file=".env", extra="ignore")
 
-    data_dir: Path = Field(Path("data"), description="SQLite database and embedded broker live here")
+    data_dir: Path = Field(
+        Path("data"), description="SQLite database and embedded broker live here"
+    )
     database_url: str | None = Field(
         None, description="SQLAlchemy URL; default a SQLite file data_dir/downswing.sqlite"
     )
     redis_url: str | None = Field(
-        None, description="Redis URL for the Celery broker and result store; default the embedded broker"
+        None,
+        description="Redis URL for the Celery broker and result store; default the embedded broker",
     )
-    queue: str = Field("downswing", description="Celery queue name (lets deployments share one Redis)")
+    queue: str = Field(
+        "downswing", description="Celery queue name (lets deployments share one Redis)"
+    )
     admin_token: str | None = Field(None, description="bearer token that may create coaches")
     max_body_bytes: int = Field(5 * 1024 * 1024, description="largest request body accepted")
     auto_migrate: bool = Field(True, description="apply Alembic migrations when the API starts")
     job_soft_time_limit: float = Field(1800.0, description="seconds before a job is asked to stop")
-    job_hard_time_limit: float = Field(1860.0, description="seconds before a job's process is killed")
+    job_hard_time_limit: float = Field(
+        1860.0, description="seconds before a job's process is killed"
+    )
     job_max_attempts: int = Field(3, description="deliveries of one job before it is marked failed")
     heartbeat_interval: float = Field(5.0, description="seconds between a running job's heartbeats")
-    stale_after: float = Field(20.0, description="a running job without heartbeat this long is re-queued")
-    viewer_port: int = Field(8080, description="port of the viser viewer started by `downswing serve`")
+    stale_after: float = Field(
+        20.0, description="a running job without heartbeat this long is re-queued"
+    )
+    viewer_port: int = Field(
+        8080, description="port of the viser viewer started by `downswing serve`"
+    )
 
     @property
     def sqlalchemy_url(self) -> str:

@@ -30,8 +30,13 @@ def coach_for_token(session: Session, token: str) -> Coach | None:
 
 def set_session(response: Response, request: Request, token: str) -> None:
     response.set_cookie(
-        COOKIE, token.strip(), max_age=COOKIE_MAX_AGE, httponly=True, samesite="lax",
-        secure=request.url.scheme == "https", path="/dashboard",
+        COOKIE,
+        token.strip(),
+        max_age=COOKIE_MAX_AGE,
+        httponly=True,
+        samesite="lax",
+        secure=request.url.scheme == "https",
+        path="/dashboard",
     )
 
 

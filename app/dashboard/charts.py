@@ -62,7 +62,9 @@ def line_chart(
 ) -> Markup:
     """An SVG line chart.  ``equal_aspect`` keeps one metre one metre (positions in the plane)."""
     finite = [
-        (x, y) for s in series for x, y in zip(s.x, s.y)
+        (x, y)
+        for s in series
+        for x, y in zip(s.x, s.y)
         if x is not None and y is not None and math.isfinite(x) and math.isfinite(y)
     ]
     left, right, top, bottom = 58, 12, 26, 40
@@ -73,7 +75,9 @@ def line_chart(
         f'<text class="title" x="{left}" y="16">{escape(title)}</text>'
     )
     if not finite:
-        return Markup(head + f'<text class="empty" x="{left}" y="{top + ph / 2}">no data</text></svg>')
+        return Markup(
+            head + f'<text class="empty" x="{left}" y="{top + ph / 2}">no data</text></svg>'
+        )
     xs, ys = zip(*finite)
     x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
     if x1 == x0:
@@ -109,18 +113,23 @@ def line_chart(
         f'<text class="axis" transform="translate(14 {top + ph / 2}) rotate(-90)" text-anchor="middle">'
         f"{escape(y_label)}</text>"
     )
-    parts.append(f'<clipPath id="clip-{escape(chart_id)}"><rect x="{left}" y="{top}" width="{pw}" height="{ph}"/></clipPath>')
+    parts.append(
+        f'<clipPath id="clip-{escape(chart_id)}"><rect x="{left}" y="{top}" width="{pw}" height="{ph}"/></clipPath>'
+    )
     legend_x = left + 8
     for i, s in enumerate(series):
         colour = s.colour or PALETTE[i % len(PALETTE)]
         pts = [
-            (px(x), py(y)) for x, y in zip(s.x, s.y)
+            (px(x), py(y))
+            for x, y in zip(s.x, s.y)
             if x is not None and y is not None and math.isfinite(x) and math.isfinite(y)
         ]
         name = escape(s.name)
         if s.markers:
             dots = "".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="2.2"/>' for a, b in pts)
-            parts.append(f'<g class="series markers" data-series="{name}" fill="{colour}">{dots}</g>')
+            parts.append(
+                f'<g class="series markers" data-series="{name}" fill="{colour}">{dots}</g>'
+            )
         elif pts:
             d = "M" + " L".join(f"{a:.1f},{b:.1f}" for a, b in pts)
             dash = ' stroke-dasharray="6 4"' if s.dashed else ""
@@ -129,7 +138,11 @@ def line_chart(
                 f'stroke="{colour}" fill="none" stroke-width="1.8"{dash}/>'
             )
             if s.dots:
-                parts.append("".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="3" fill="{colour}"/>' for a, b in pts))
+                parts.append(
+                    "".join(
+                        f'<circle cx="{a:.1f}" cy="{b:.1f}" r="3" fill="{colour}"/>' for a, b in pts
+                    )
+                )
         ly = top + 14 + 14 * i
         parts.append(
             f'<rect class="legend" x="{legend_x + pw - 170}" y="{ly - 8}" width="10" height="10" fill="{colour}"/>'

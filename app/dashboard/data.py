@@ -33,10 +33,14 @@ class GolferRow:
 
 
 def golfer_rows(session: Session, coach: Coach) -> list[GolferRow]:
-    golfers = session.exec(select(Golfer).where(Golfer.coach_id == coach.id).order_by(Golfer.name)).all()
+    golfers = session.exec(
+        select(Golfer).where(Golfer.coach_id == coach.id).order_by(Golfer.name)
+    ).all()
     counts = dict(
         session.exec(
-            select(Swing.golfer_id, func.count(Swing.id)).where(Swing.coach_id == coach.id).group_by(Swing.golfer_id)
+            select(Swing.golfer_id, func.count(Swing.id))
+            .where(Swing.coach_id == coach.id)
+            .group_by(Swing.golfer_id)
         ).all()
     )
     rows = []
@@ -51,7 +55,11 @@ def golfer_sessions(session: Session, coach: Coach, golfer: Golfer) -> list[Sess
 
 
 def golfer_swings(session: Session, golfer: Golfer) -> list[Swing]:
-    q = select(Swing).where(Swing.golfer_id == golfer.id).order_by(col(Swing.recorded_on).desc(), col(Swing.id).desc())
+    q = (
+        select(Swing)
+        .where(Swing.golfer_id == golfer.id)
+        .order_by(col(Swing.recorded_on).desc(), col(Swing.id).desc())
+    )
     return list(session.exec(q).all())
 
 
@@ -75,7 +83,8 @@ class SwingBundle:
 
 def _latest_result(session: Session, swing_id: int, kind: str) -> Result | None:
     q = (
-        select(Result).join(Job, Job.id == Result.job_id)
+        select(Result)
+        .join(Job, Job.id == Result.job_id)
         .where(Result.swing_id == swing_id, Result.kind == kind, Job.status == JobStatus.succeeded)
         .order_by(col(Result.id).desc())
     )
@@ -91,7 +100,9 @@ def swing_bundle(session: Session, swing: Swing) -> SwingBundle:
     opt = _latest_result(session, swing.id, "optimize")
     if opt is not None:
         bundle.optimize = arrays.unpack(opt.summary, opt.arrays)
-    bundle.jobs = list(session.exec(select(Job).where(Job.swing_id == swing.id).order_by(col(Job.id).desc())).all())
+    bundle.jobs = list(
+        session.exec(select(Job).where(Job.swing_id == swing.id).order_by(col(Job.id).desc())).all()
+    )
     return bundle
 
 

@@ -61,10 +61,17 @@ def login_form(request: Request, next: str = "/dashboard/") -> HTMLResponse:
 
 
 @router.post("/login")
-def login(request: Request, session: SessionDep, token: str = Form(""), next: str = Form("/dashboard/")) -> Response:
+def login(
+    request: Request, session: SessionDep, token: str = Form(""), next: str = Form("/dashboard/")
+) -> Response:
     if coach_for_token(session, token) is None:
-        return _render(request, "login.html", status.HTTP_401_UNAUTHORIZED, next=_safe_next(next),
-                       error="That token does not belong to any coach.")
+        return _render(
+            request,
+            "login.html",
+            status.HTTP_401_UNAUTHORIZED,
+            next=_safe_next(next),
+            error="That token does not belong to any coach.",
+        )
     response = _see_other(_safe_next(next))
     set_session(response, request, token)
     return response
@@ -91,62 +98,124 @@ def golfers_page(request: Request, coach: PageCoach, session: SessionDep) -> HTM
     return _render(request, "golfers.html", coach=coach, rows=data.golfer_rows(session, coach))
 
 
-def _golfer_page(request: Request, coach: Coach, session: SessionDep, golfer: Golfer,
-                 status_code: int = 200, error: str | None = None) -> HTMLResponse:
+def _golfer_page(
+    request: Request,
+    coach: Coach,
+    session: SessionDep,
+    golfer: Golfer,
+    status_code: int = 200,
+    error: str | None = None,
+) -> HTMLResponse:
     sessions = data.golfer_sessions(session, coach, golfer)
     return _render(
-        request, "golfer.html", status_code, coach=coach, golfer=golfer, sessions=sessions,
-        swings=data.golfer_swings(session, golfer), charts=views.golfer_trend_charts(sessions),
-        latest={s.swing_id: s for s in sessions}, error=error,
+        request,
+        "golfer.html",
+        status_code,
+        coach=coach,
+        golfer=golfer,
+        sessions=sessions,
+        swings=data.golfer_swings(session, golfer),
+        charts=views.golfer_trend_charts(sessions),
+        latest={s.swing_id: s for s in sessions},
+        error=error,
     )
 
 
 @router.get("/golfers/{golfer_id}", response_class=HTMLResponse)
-def golfer_page(golfer_id: int, request: Request, coach: PageCoach, session: SessionDep) -> HTMLResponse:
+def golfer_page(
+    golfer_id: int, request: Request, coach: PageCoach, session: SessionDep
+) -> HTMLResponse:
     return _golfer_page(request, coach, session, owned(session, Golfer, golfer_id, coach))
 
 
 @router.post("/golfers/{golfer_id}/swings")
-async def upload_swing(golfer_id: int, request: Request, coach: PageCoach, session: SessionDep) -> Response:
+async def upload_swing(
+    golfer_id: int, request: Request, coach: PageCoach, session: SessionDep
+) -> Response:
     golfer = owned(session, Golfer, golfer_id, coach)
     try:
         swing = await swings_api.upload(golfer_id, request, coach, session)
     except (HTTPException, RequestValidationError) as exc:
-        code = exc.status_code if isinstance(exc, HTTPException) else status.HTTP_422_UNPROCESSABLE_CONTENT
-        return _golfer_page(request, coach, session, golfer, code, f"Upload rejected: {_error_text(exc)}")
+        code = (
+            exc.status_code
+            if isinstance(exc, HTTPException)
+            else status.HTTP_422_UNPROCESSABLE_CONTENT
+        )
+        return _golfer_page(
+            request, coach, session, golfer, code, f"Upload rejected: {_error_text(exc)}"
+        )
     return _see_other(f"/dashboard/swings/{swing.id}")
 
 
-def _swing_page(request: Request, coach: Coach, session: SessionDep, swing: Swing,
-                status_code: int = 200, error: str | None = None) -> HTMLResponse:
+def _swing_page(
+    request: Request,
+    coach: Coach,
+    session: SessionDep,
+    swing: Swing,
+    status_code: int = 200,
+    error: str | None = None,
+) -> HTMLResponse:
     bundle = data.swing_bundle(session, swing)
     golfer = session.get(Golfer, swing.golfer_id)
     return _render(
-        request, "swing.html", status_code, coach=coach, golfer=golfer, swing=swing, bundle=bundle,
-        charts=views.swing_charts(bundle), params=views.parameter_rows(bundle.fit),
-        active=[j for j in bundle.jobs if j.status not in TERMINAL], error=error,
+        request,
+        "swing.html",
+        status_code,
+        coach=coach,
+        golfer=golfer,
+        swing=swing,
+        bundle=bundle,
+        charts=views.swing_charts(bundle),
+        params=views.parameter_rows(bundle.fit),
+        active=[j for j in bundle.jobs if j.status not in TERMINAL],
+        error=error,
         loose_fraction=views.LOOSE_FRACTION,
     )
 
 
 @router.get("/swings/{swing_id}", response_class=HTMLResponse)
-def swing_page(swing_id: int, request: Request, coach: PageCoach, session: SessionDep) -> HTMLResponse:
+def swing_page(
+    swing_id: int, request: Request, coach: PageCoach, session: SessionDep
+) -> HTMLResponse:
     return _swing_page(request, coach, session, owned(session, Swing, swing_id, coach))
 
 
 @router.post("/swings/{swing_id}/jobs")
-def start_job(swing_id: int, request: Request, coach: PageCoach, session: SessionDep, celery: CeleryDep,
-              kind: str = Form(...)) -> Response:
+def start_job(
+    swing_id: int,
+    request: Request,
+    coach: PageCoach,
+    session: SessionDep,
+    celery: CeleryDep,
+    kind: str = Form(...),
+) -> Response:
     swing = owned(session, Swing, swing_id, coach)
     specs = {"fit": lambda: FitJob(kind="fit"), "optimize": lambda: OptimizeJob(kind="optimize")}
     if kind not in specs:
-        return _swing_page(request, coach, session, swing, status.HTTP_422_UNPROCESSABLE_CONTENT,
-                           f"Unknown job kind {kind!r}: choose fit or optimize.")
+        return _swing_page(
+            request,
+            coach,
+            session,
+            swing,
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            f"Unknown job kind {kind!r}: choose fit or optimize.",
+        )
     try:
         swings_api.create_job(swing_id, specs[kind](), coach, session, celery)
     except (HTTPException, RequestValidationError) as exc:
-        code = exc.status_code if isinstance(exc, HTTPException) else status.HTTP_422_UNPROCESSABLE_CONTENT
-        return _swing_page(request, coach, session, swing, code, f"Could not start the {kind} job: {_error_text(exc)}")
+        code = (
+            exc.status_code
+            if isinstance(exc, HTTPException)
+            else status.HTTP_422_UNPROCESSABLE_CONTENT
+        )
+        return _swing_page(
+            request,
+            coach,
+            session,
+            swing,
+            code,
+            f"Could not start the {kind} job: {_error_text(exc)}",
+        )
     return _see_other(f"/dashboard/swings/{swing_id}#jobs")
 
 

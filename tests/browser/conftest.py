@@ -25,8 +25,14 @@ from tests.conftest import ROOT, Worker, require_service, service_env, settings_
 CHROMIUM = "/usr/bin/chromium"
 # VISER.md: the flags that run WebGL 2 in software (SwiftShader) in headless Chromium here.
 CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
     "--enable-unsafe-swiftshader",
 ]
 ARTIFACTS = ROOT / "artifacts"
@@ -42,13 +48,17 @@ def artifacts() -> Path:
 
 @pytest.fixture(scope="session")
 def browser() -> Iterator:
-    require_service("chromium", os.path.exists(CHROMIUM),
-                    f"{CHROMIUM} is missing (apt-get install -y chromium)")
+    require_service(
+        "chromium", os.path.exists(CHROMIUM), f"{CHROMIUM} is missing (apt-get install -y chromium)"
+    )
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
         context = p.chromium.launch_persistent_context(
-            profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_FLAGS,
+            profile,
+            executable_path=CHROMIUM,
+            headless=True,
+            args=CHROMIUM_FLAGS,
             viewport={"width": 1024, "height": 720},  # smaller frames render faster in software
         )
         yield context
@@ -84,7 +94,7 @@ def gmh_histories() -> tuple[dict, dict, dict]:
 
 def recording_csv(cols: dict[str, np.ndarray]) -> str:
     names = ["t", "wrist_y", "wrist_z", "club_y", "club_z"]
-    rows = ["," .join(f"{cols[n][i]:.5f}" for n in names) for i in range(len(cols["t"]))]
+    rows = [",".join(f"{cols[n][i]:.5f}" for n in names) for i in range(len(cols["t"]))]
     return "\n".join([",".join(names), *rows]) + "\n"
 
 
@@ -101,8 +111,11 @@ def viewer(gmh, tmp_path_factory):
 
     best, optimal, cols = gmh
     phi = best["parameters"]["phi"]
-    recording = {"t": cols["t"], "wrist": np.c_[cols["wrist_y"], cols["wrist_z"]],
-                 "club": np.c_[cols["club_y"], cols["club_z"]]}
+    recording = {
+        "t": cols["t"],
+        "wrist": np.c_[cols["wrist_y"], cols["wrist_z"]],
+        "club": np.c_[cols["club_y"], cols["club_z"]],
+    }
     scene = build_scene("G. M. Hunt (paper's vector)", phi, recording, best, optimal)
     scenes = {7: scene}
 
@@ -147,8 +160,11 @@ class Service:
     app: object
 
     def api(self, token: str | None = None) -> httpx.Client:
-        return httpx.Client(base_url=self.base + "/api/v1",
-                            headers={"Authorization": f"Bearer {token or self.token}"}, timeout=30)
+        return httpx.Client(
+            base_url=self.base + "/api/v1",
+            headers={"Authorization": f"Bearer {token or self.token}"},
+            timeout=30,
+        )
 
 
 def _run_job(client: httpx.Client, swing_id: int, spec: dict, timeout: float) -> dict:
@@ -190,22 +206,57 @@ def service(gmh, tmp_path_factory) -> Iterator[Service]:
     csv = recording_csv(cols)
     swing_ids = []
     for tok in (token, other_token):
-        with httpx.Client(base_url=base + "/api/v1", headers={"Authorization": f"Bearer {tok}"}) as c:
-            golfer = c.post("/golfers", json={"name": "G. M. Hunt", "handedness": "right",
-                                              "height_m": 1.83, "mass_kg": 90}).raise_for_status().json()
-            swing = c.post(f"/golfers/{golfer['id']}/swings", files={"file": ("gmh.csv", csv, "text/csv")},
-                           data={"date": "2024-05-20", "club": "driver", "label": "synthetic GMH"}
-                           ).raise_for_status().json()
+        with httpx.Client(
+            base_url=base + "/api/v1", headers={"Authorization": f"Bearer {tok}"}
+        ) as c:
+            golfer = (
+                c.post(
+                    "/golfers",
+                    json={
+                        "name": "G. M. Hunt",
+                        "handedness": "right",
+                        "height_m": 1.83,
+                        "mass_kg": 90,
+                    },
+                )
+                .raise_for_status()
+                .json()
+            )
+            swing = (
+                c.post(
+                    f"/golfers/{golfer['id']}/swings",
+                    files={"file": ("gmh.csv", csv, "text/csv")},
+                    data={"date": "2024-05-20", "club": "driver", "label": "synthetic GMH"},
+                )
+                .raise_for_status()
+                .json()
+            )
             swing_ids.append((golfer["id"], swing["id"]))
 
     worker = Worker(env, tmp / "worker.log").wait_ready()
     try:
-        with httpx.Client(base_url=base + "/api/v1", headers={"Authorization": f"Bearer {token}"}) as c:
+        with httpx.Client(
+            base_url=base + "/api/v1", headers={"Authorization": f"Bearer {token}"}
+        ) as c:
             fit = _run_job(c, swing_ids[0][1], {"kind": "fit", "time_budget": 40}, timeout=90)
-            optimize = _run_job(c, swing_ids[0][1], {"kind": "optimize", "free": "paper", "time_budget": 20},
-                                timeout=60)
-        yield Service(base, settings, token, other_token, swing_ids[0][0], swing_ids[0][1],
-                      swing_ids[1][1], fit, optimize, app)
+            optimize = _run_job(
+                c,
+                swing_ids[0][1],
+                {"kind": "optimize", "free": "paper", "time_budget": 20},
+                timeout=60,
+            )
+        yield Service(
+            base,
+            settings,
+            token,
+            other_token,
+            swing_ids[0][0],
+            swing_ids[0][1],
+            swing_ids[1][1],
+            fit,
+            optimize,
+            app,
+        )
     finally:
         worker.stop()
         viewer = getattr(app.state, "viewer", None)

@@ -23,8 +23,12 @@ def test_login_is_required_and_the_cookie_is_httponly(service):
         assert r.status_code == 303 and r.headers["location"].startswith("/dashboard/login")
         bad = c.post("/dashboard/login", data={"token": "ds_wrong", "next": "/dashboard/"})
         assert bad.status_code == 401 and "does not belong to any coach" in bad.text
-        good = c.post("/dashboard/login", data={"token": service.token, "next": "https://evil.example/"})
-        assert good.status_code == 303 and good.headers["location"] == "/dashboard/"  # no open redirect
+        good = c.post(
+            "/dashboard/login", data={"token": service.token, "next": "https://evil.example/"}
+        )
+        assert (
+            good.status_code == 303 and good.headers["location"] == "/dashboard/"
+        )  # no open redirect
         cookie = good.headers["set-cookie"].lower()
         assert "httponly" in cookie and "samesite=lax" in cookie
         # The JSON progress endpoint answers 401, not a login page, without a session.
@@ -55,13 +59,17 @@ def test_swing_page_charts_the_stored_fit_and_near_optimal_swing(logged_in, serv
     page = logged_in
     page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
     assert page.locator("#impact-speed").inner_text() == f"{service.fit['impact_speed']:.2f} m/s"
-    assert page.locator("#optimal-speed").inner_text() == f"{service.optimize['impact_speed']:.2f} m/s"
+    assert (
+        page.locator("#optimal-speed").inner_text() == f"{service.optimize['impact_speed']:.2f} m/s"
+    )
     # Every recorded sample is a marker; the fitted wrist and head are lines.
     n = len(service.fit["fitted"]["t"])
     assert page.locator("svg#positions g[data-series='recorded club head'] circle").count() == n
     assert page.locator("svg#positions path[data-series='fitted club head']").count() == 1
     for key in ("tau_s", "tau_a", "tau_w"):
-        series = page.locator(f"svg#torque-{key} path.series").evaluate_all("ps => ps.map(p => p.dataset.series)")
+        series = page.locator(f"svg#torque-{key} path.series").evaluate_all(
+            "ps => ps.map(p => p.dataset.series)"
+        )
         assert series == ["fit", "near-optimal"], key
     assert page.locator("svg#speed path.series").count() == 4
     # The parameter table: one row per identified parameter, flagged ones marked.
@@ -81,7 +89,12 @@ def test_job_progress_updates_live(logged_in, service):
         with Session(engine) as s:
             if job_id is None:
                 swing = s.get(Swing, service.swing_id)
-                job = Job(swing_id=swing.id, golfer_id=swing.golfer_id, coach_id=swing.coach_id, kind="fit")
+                job = Job(
+                    swing_id=swing.id,
+                    golfer_id=swing.golfer_id,
+                    coach_id=swing.coach_id,
+                    kind="fit",
+                )
             else:
                 job = s.get(Job, job_id)
             for key, value in values.items():
@@ -94,15 +107,26 @@ def test_job_progress_updates_live(logged_in, service):
     # fresh, as worker.runner does.  A running row without a live heartbeat is a lost job to
     # the service's real worker, whose recovery pass re-queues it within a second and then
     # runs a real fit on it, overwriting the numbers this test drives.
-    job_id = write(status=JobStatus.running, progress=0.25, message="stage 1", worker="test@browser",
-                   task_id="test-job", attempts=1, started_at=utcnow(), heartbeat_at=utcnow())
+    job_id = write(
+        status=JobStatus.running,
+        progress=0.25,
+        message="stage 1",
+        worker="test@browser",
+        task_id="test-job",
+        attempts=1,
+        started_at=utcnow(),
+        heartbeat_at=utcnow(),
+    )
     stop = threading.Event()
 
     def heartbeat() -> None:
         while not stop.wait(0.5):  # well inside DOWNSWING_STALE_AFTER (6 s)
             with Session(engine) as s:
-                s.exec(update(Job).where(Job.id == job_id, Job.status == JobStatus.running)
-                       .values(heartbeat_at=utcnow()))
+                s.exec(
+                    update(Job)
+                    .where(Job.id == job_id, Job.status == JobStatus.running)
+                    .values(heartbeat_at=utcnow())
+                )
                 s.commit()
 
     beat = threading.Thread(target=heartbeat, name="test-job-heartbeat", daemon=True)
@@ -159,7 +183,11 @@ def test_upload_form_stores_a_swing_and_rejects_a_bad_file(logged_in, service, g
     with Session(get_engine(service.settings)) as s:
         swing = s.get(Swing, swing_id)
         assert (swing.golfer_id, swing.label, swing.club, swing.source) == (
-            service.golfer_id, "uploaded in the browser", "", "csv")
+            service.golfer_id,
+            "uploaded in the browser",
+            "",
+            "csv",
+        )
         assert swing.n_samples == len(gmh[2]["t"])
 
     def n_swings() -> int:
@@ -187,7 +215,9 @@ def test_3d_link_opens_this_swing_and_only_for_its_coach(logged_in, service, art
     with page.context.expect_page() as opened:
         page.click("#view-3d")
     viewer_page = opened.value
-    viewer = wait_for(lambda: getattr(service.app.state, "viewer", None), what="the viewer to start")
+    viewer = wait_for(
+        lambda: getattr(service.app.state, "viewer", None), what="the viewer to start"
+    )
     view = wait_for(lambda: viewer.views(), what="the 3-D view to connect")[-1]
     assert view.scene.title.startswith("G. M. Hunt")
     assert [m.label for m in view.scene.motions] == ["fitted", "near-optimal"]
@@ -199,14 +229,22 @@ def test_3d_link_opens_this_swing_and_only_for_its_coach(logged_in, service, art
     def drawn():
         shot = viewer_page.screenshot()
         img = iio.imread(shot, extension=".png")
-        counts = {name: max(colour_pixels(img, fit_rgb), colour_pixels(img, opt_rgb))
-                  for name, fit_rgb, opt_rgb in zip(SEGMENTS, PALETTES["fitted"], PALETTES["near-optimal"])}
+        counts = {
+            name: max(colour_pixels(img, fit_rgb), colour_pixels(img, opt_rgb))
+            for name, fit_rgb, opt_rgb in zip(
+                SEGMENTS, PALETTES["fitted"], PALETTES["near-optimal"]
+            )
+        }
         counts["recorded points"] = colour_pixels(img, RECORDED_COLOUR)
         return shot if min(counts.values()) > 30 else None
 
-    shot = wait_for(drawn, timeout=30, what="the chain and the recorded points drawn in the viewer page")
+    shot = wait_for(
+        drawn, timeout=30, what="the chain and the recorded points drawn in the viewer page"
+    )
     (artifacts / "viewer-from-dashboard.png").write_bytes(shot)
     viewer_page.close()
     # Another coach's swing is not found for this coach, so no viewer link is issued.
-    r = page.request.get(f"{service.base}/dashboard/swings/{service.other_swing_id}/view", max_redirects=0)
+    r = page.request.get(
+        f"{service.base}/dashboard/swings/{service.other_swing_id}/view", max_redirects=0
+    )
     assert r.status == 404

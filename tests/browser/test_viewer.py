@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import imageio.v3 as iio
+import numpy as np
 
 from app.viewer_scene import SEGMENTS
 from app.viewer_view import PALETTES
@@ -17,8 +17,10 @@ RENDER = (540, 720)
 def open_view(page, viewer, swing_id: int = 7):
     before = {v.client.client_id for v in viewer.views()}
     page.goto(viewer.url_for(swing_id))
-    view = wait_for(lambda: next((v for v in viewer.views() if v.client.client_id not in before), None),
-                    what="the viewer to build this tab's scene")
+    view = wait_for(
+        lambda: next((v for v in viewer.views() if v.client.client_id not in before), None),
+        what="the viewer to build this tab's scene",
+    )
     assert view.client.client_id in viewer.server.get_clients()  # its JavaScript ran and reported
     return view
 
@@ -42,7 +44,9 @@ def test_viewer_connects_and_draws_the_chain(page, viewer, artifacts):
     counts = {name: colour_pixels(fitted, rgb) for name, rgb in zip(SEGMENTS, PALETTES["fitted"])}
     for name, n in counts.items():
         assert n > 30, f"fitted {name} not visible: {counts}"
-    red = (fitted[..., 0] > 140) & (fitted[..., 1] < 90) & (fitted[..., 2] < 90)  # the shaded head sphere
+    red = (
+        (fitted[..., 0] > 140) & (fitted[..., 1] < 90) & (fitted[..., 2] < 90)
+    )  # the shaded head sphere
     assert red.sum() > 10, "club head not visible"
     assert colour_pixels(fitted, PALETTES["near-optimal"][1]) < 0.2 * near_arms
     view.toggles[1].value = True
@@ -78,7 +82,9 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
     time.sleep(0.4)
     b = view.client.get_render(*RENDER, transport_format="png")
     assert view.time.value != t0
-    assert np.abs(a.astype(int) - b.astype(int)).sum() > 1000, "two frames of a playing swing are identical"
+    assert np.abs(a.astype(int) - b.astype(int)).sum() > 1000, (
+        "two frames of a playing swing are identical"
+    )
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not view.playing, what="Pause to reach Python")
     paused = view.time.value
@@ -91,29 +97,39 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
     view.layout.value = "side by side"
     assert view.nodes[1].frame.position[0] > 1.0
     shown = view.shown_points()
-    assert np.ptp(shown[:, 0]) > view.nodes[1].frame.position[0], "the framed points do not span both swings"
+    assert np.ptp(shown[:, 0]) > view.nodes[1].frame.position[0], (
+        "the framed points do not span both swings"
+    )
     # The client reports its camera back once it has moved: wait for the re-framed pose.
-    wait_for(lambda: np.linalg.norm(view.client.camera.look_at - overlay_pose[1]) > 0.3,
-             what="the client's camera to re-frame")
+    wait_for(
+        lambda: np.linalg.norm(view.client.camera.look_at - overlay_pose[1]) > 0.3,
+        what="the client's camera to re-frame",
+    )
     time.sleep(0.8)
     # Everything shown (both chains over the whole swing, traces, labels, recorded points)
     # projects inside the client's view, with the camera as the client reports it.
     u, v = project(view.client.camera, shown)
-    assert np.abs(u).max() < 1 and np.abs(v).max() < 1, f"leaves the frame: |u| {np.abs(u).max():.2f}, |v| {np.abs(v).max():.2f}"
+    assert np.abs(u).max() < 1 and np.abs(v).max() < 1, (
+        f"leaves the frame: |u| {np.abs(u).max():.2f}, |v| {np.abs(v).max():.2f}"
+    )
     assert max(np.abs(u).max(), np.abs(v).max()) > 0.6, "framed, but far too small"
     # ... and left of the control panel that floats over the canvas's right edge.
     panel = page.get_by_test_id("floating-panel").bounding_box()
     panel_u = 2 * panel["x"] / view.client.camera.image_width - 1
-    assert u.max() < panel_u, f"swings drawn under the control panel: u up to {u.max():.2f}, panel from {panel_u:.2f}"
+    assert u.max() < panel_u, (
+        f"swings drawn under the control panel: u up to {u.max():.2f}, panel from {panel_u:.2f}"
+    )
 
     # Rendered at the browser's own aspect (the framing is computed for it), both swings show.
     height = RENDER[0]
     width = round(height * view.client.camera.aspect)
     render = view.client.get_render(height, width, transport_format="png")
     iio.imwrite(artifacts / "viewer-render-side-by-side.png", render)
-    counts = {(label, name): colour_pixels(render, rgb)
-              for label in ("fitted", "near-optimal")
-              for name, rgb in zip(SEGMENTS, PALETTES[label])}
+    counts = {
+        (label, name): colour_pixels(render, rgb)
+        for label in ("fitted", "near-optimal")
+        for name, rgb in zip(SEGMENTS, PALETTES[label])
+    }
     # Each chain's long segments (arms, lower shaft) draw plenty of pixels; the short ones
     # (shoulders, grip) only a handful at this scale, partly behind the joint spheres.
     for label in ("fitted", "near-optimal"):
@@ -127,12 +143,16 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
 def project(camera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Normalised image coordinates (-1..1 inside the frame) of lab points, OpenCV camera axes."""
     w, x, y, z = camera.wxyz
-    rot = np.array([  # R_world_camera of the unit quaternion (w, x, y, z)
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    cam = (points - camera.position) @ rot  # rows: camera-frame coordinates (x right, y down, z ahead)
+    rot = np.array(
+        [  # R_world_camera of the unit quaternion (w, x, y, z)
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    cam = (
+        points - camera.position
+    ) @ rot  # rows: camera-frame coordinates (x right, y down, z ahead)
     assert (cam[:, 2] > 0).all(), "part of the box is behind the camera"
     tan_v = np.tan(camera.fov / 2)
     return cam[:, 0] / cam[:, 2] / (tan_v * camera.aspect), cam[:, 1] / cam[:, 2] / tan_v

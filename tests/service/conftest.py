@@ -45,8 +45,13 @@ class Api:
         return r.json()
 
     def upload_csv(self, token: str, golfer_id: int, text: str, **meta) -> dict:
-        r = self.request("POST", f"/golfers/{golfer_id}/swings", token,
-                         files={"file": ("swing.csv", text, "text/csv")}, data=meta)
+        r = self.request(
+            "POST",
+            f"/golfers/{golfer_id}/swings",
+            token,
+            files={"file": ("swing.csv", text, "text/csv")},
+            data=meta,
+        )
         assert r.status_code == 201, r.text
         return r.json()
 
@@ -55,8 +60,14 @@ class Api:
         assert r.status_code == 202, r.text
         return r.json()
 
-    def wait(self, token: str, job_id: int, timeout: float = 120, until=("succeeded", "failed", "cancelled"),
-             seen: list | None = None) -> dict:
+    def wait(
+        self,
+        token: str,
+        job_id: int,
+        timeout: float = 120,
+        until=("succeeded", "failed", "cancelled"),
+        seen: list | None = None,
+    ) -> dict:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             job = self.request("GET", f"/jobs/{job_id}", token).json()

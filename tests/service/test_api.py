@@ -62,15 +62,22 @@ def test_golfer_crud_starts_from_the_scaled_standard_man(api):
     from sim.presets import standard_man
 
     token = api.coach()
-    g = api.golfer(token, name="Bernard", height_m=1.93, mass_kg=85.0, handedness="right", notes="long arms")
+    g = api.golfer(
+        token, name="Bernard", height_m=1.93, mass_kg=85.0, handedness="right", notes="long arms"
+    )
     assert g["parameters"] == pytest.approx(standard_man(1.93, 85.0))
     standard = api.golfer(token, name="Std", height_m=1.83, mass_kg=90.0)
     assert standard["parameters"] == pytest.approx(standard_man(1.83, 90.0))
     # Taller golfer, longer arm (z2 is signed: the arm points along -z).
     assert abs(g["parameters"]["z2"]) > abs(standard["parameters"]["z2"])
 
-    assert [x["id"] for x in api.request("GET", "/golfers", token).json()] == [g["id"], standard["id"]]
-    r = api.request("PATCH", f"/golfers/{g['id']}", token, json={"mass_kg": 70.0, "notes": "lighter"})
+    assert [x["id"] for x in api.request("GET", "/golfers", token).json()] == [
+        g["id"],
+        standard["id"],
+    ]
+    r = api.request(
+        "PATCH", f"/golfers/{g['id']}", token, json={"mass_kg": 70.0, "notes": "lighter"}
+    )
     assert r.status_code == 200
     assert r.json()["notes"] == "lighter" and r.json()["height_m"] == 1.93
     assert r.json()["parameters"] == pytest.approx(standard_man(1.93, 70.0))
@@ -79,14 +86,17 @@ def test_golfer_crud_starts_from_the_scaled_standard_man(api):
     assert api.request("GET", f"/golfers/{g['id']}", token).status_code == 404
 
 
-@pytest.mark.parametrize("body, field", [
-    ({"name": "x", "height_m": 0.5, "mass_kg": 80}, "height_m"),
-    ({"name": "x", "height_m": 1.8, "mass_kg": 1e9}, "mass_kg"),
-    ({"name": "", "height_m": 1.8, "mass_kg": 80}, "name"),
-    ({"name": "x", "height_m": 1.8, "mass_kg": 80, "handedness": "both"}, "handedness"),
-    ({"name": "x", "height_m": 1.8, "mass_kg": 80, "shoe_size": 44}, "shoe_size"),
-    ({"name": "x", "mass_kg": 80}, "height_m"),
-])
+@pytest.mark.parametrize(
+    "body, field",
+    [
+        ({"name": "x", "height_m": 0.5, "mass_kg": 80}, "height_m"),
+        ({"name": "x", "height_m": 1.8, "mass_kg": 1e9}, "mass_kg"),
+        ({"name": "", "height_m": 1.8, "mass_kg": 80}, "name"),
+        ({"name": "x", "height_m": 1.8, "mass_kg": 80, "handedness": "both"}, "handedness"),
+        ({"name": "x", "height_m": 1.8, "mass_kg": 80, "shoe_size": 44}, "shoe_size"),
+        ({"name": "x", "mass_kg": 80}, "height_m"),
+    ],
+)
 def test_bad_golfer_is_422_naming_the_field(api, body, field):
     r = api.request("POST", "/golfers", api.coach(), json=body)
     assert r.status_code == 422
@@ -98,19 +108,31 @@ def test_a_coach_sees_only_his_own_data(api):
     g = api.golfer(alice)
     s = api.upload_csv(alice, g["id"], swing_csv())
     job = api.job(alice, s["id"], kind="fit", time_budget=1)
-    for method, path in [("GET", f"/golfers/{g['id']}"), ("PATCH", f"/golfers/{g['id']}"),
-                         ("DELETE", f"/golfers/{g['id']}"), ("GET", f"/golfers/{g['id']}/swings"),
-                         ("GET", f"/golfers/{g['id']}/results"), ("GET", f"/golfers/{g['id']}/history"),
-                         ("GET", f"/swings/{s['id']}"), ("DELETE", f"/swings/{s['id']}"),
-                         ("GET", f"/swings/{s['id']}/results"), ("GET", f"/swings/{s['id']}/jobs"),
-                         ("GET", f"/jobs/{job['id']}"), ("POST", f"/jobs/{job['id']}/cancel"),
-                         ("GET", f"/jobs/{job['id']}/result")]:
+    for method, path in [
+        ("GET", f"/golfers/{g['id']}"),
+        ("PATCH", f"/golfers/{g['id']}"),
+        ("DELETE", f"/golfers/{g['id']}"),
+        ("GET", f"/golfers/{g['id']}/swings"),
+        ("GET", f"/golfers/{g['id']}/results"),
+        ("GET", f"/golfers/{g['id']}/history"),
+        ("GET", f"/swings/{s['id']}"),
+        ("DELETE", f"/swings/{s['id']}"),
+        ("GET", f"/swings/{s['id']}/results"),
+        ("GET", f"/swings/{s['id']}/jobs"),
+        ("GET", f"/jobs/{job['id']}"),
+        ("POST", f"/jobs/{job['id']}/cancel"),
+        ("GET", f"/jobs/{job['id']}/result"),
+    ]:
         kw = {"json": {"notes": "mine now"}} if method == "PATCH" else {}
         r = api.request(method, path, bob, **kw)
         assert r.status_code == 404, (method, path, r.text)
-    r = api.request("POST", f"/golfers/{g['id']}/swings", bob, files={"file": ("s.csv", swing_csv())})
+    r = api.request(
+        "POST", f"/golfers/{g['id']}/swings", bob, files={"file": ("s.csv", swing_csv())}
+    )
     assert r.status_code == 404
-    assert api.request("POST", f"/swings/{s['id']}/jobs", bob, json={"kind": "fit"}).status_code == 404
+    assert (
+        api.request("POST", f"/swings/{s['id']}/jobs", bob, json={"kind": "fit"}).status_code == 404
+    )
     assert api.request("GET", "/golfers", bob).json() == []
     assert api.request("GET", "/jobs", bob).json() == []
     # ... and Alice's data is untouched.
@@ -124,8 +146,15 @@ def test_upload_csv_with_metadata_and_read_it_back(api):
     token = api.coach()
     g = api.golfer(token)
     text = swing_csv()
-    s = api.upload_csv(token, g["id"], text, date="2024-05-01", club="driver", label="range, session 1")
-    assert (s["date"], s["club"], s["label"], s["source"]) == ("2024-05-01", "driver", "range, session 1", "csv")
+    s = api.upload_csv(
+        token, g["id"], text, date="2024-05-01", club="driver", label="range, session 1"
+    )
+    assert (s["date"], s["club"], s["label"], s["source"]) == (
+        "2024-05-01",
+        "driver",
+        "range, session 1",
+        "csv",
+    )
     assert s["has_shoulder"] and s["n_samples"] == Recording.from_csv(text).n
     back = api.request("GET", f"/swings/{s['id']}", token).json()["recording"]
     original = Recording.from_csv(text)
@@ -140,18 +169,32 @@ def test_upload_json_2d_and_3d(api):
     token = api.coach()
     g = api.golfer(token)
     rec = Recording.from_csv(swing_csv())
-    r = api.request("POST", f"/golfers/{g['id']}/swings", token,
-                    json={"recording": rec.to_json(), "date": "2024-06-02", "club": "7-iron"})
+    r = api.request(
+        "POST",
+        f"/golfers/{g['id']}/swings",
+        token,
+        json={"recording": rec.to_json(), "date": "2024-06-02", "club": "7-iron"},
+    )
     assert r.status_code == 201, r.text
     assert r.json()["source"] == "json" and r.json()["phi"] is None
 
     # The same swing in lab coordinates on a plane inclined 30 degrees to the vertical.
     phi = np.radians(30.0)
+
     def lab(p):  # (y, z) in the plane -> (x, y, z) in the lab, x toward the target
         return np.c_[p[:, 0], -p[:, 1] * np.sin(phi), p[:, 1] * np.cos(phi)].tolist()
-    body = {"recording": {"t": rec.t.tolist(), "hub": [0.0, 0.0, 0.0],
-                          "markers": {"wrist": lab(rec.wrist), "club": lab(rec.club),
-                                      "shoulder": lab(rec.shoulder)}}}
+
+    body = {
+        "recording": {
+            "t": rec.t.tolist(),
+            "hub": [0.0, 0.0, 0.0],
+            "markers": {
+                "wrist": lab(rec.wrist),
+                "club": lab(rec.club),
+                "shoulder": lab(rec.shoulder),
+            },
+        }
+    }
     r = api.request("POST", f"/golfers/{g['id']}/swings", token, json=body)
     assert r.status_code == 201, r.text
     assert r.json()["phi"] == pytest.approx(phi, abs=0.02)
@@ -168,9 +211,23 @@ def _bad_row_csv() -> str:
     return "\n".join(lines)
 
 
-@pytest.mark.parametrize("case", ["bad-number", "renamed-column", "not-utf8", "bad-date", "unknown-field",
-                                  "no-file", "json-syntax", "json-not-recording", "json-bad-marker",
-                                  "wrong-content-type", "too-large", "too-large-chunked"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "bad-number",
+        "renamed-column",
+        "not-utf8",
+        "bad-date",
+        "unknown-field",
+        "no-file",
+        "json-syntax",
+        "json-not-recording",
+        "json-bad-marker",
+        "wrong-content-type",
+        "too-large",
+        "too-large-chunked",
+    ],
+)
 def test_bad_upload_is_4xx_naming_field_or_row_and_leaves_no_rows(api, case):
     token = api.coach()
     g = api.golfer(token)
@@ -184,13 +241,19 @@ def test_bad_upload_is_4xx_naming_field_or_row_and_leaves_no_rows(api, case):
         "bad-date": dict(files={"file": ("s.csv", good)}, data={"date": "yesterday"}),
         "unknown-field": dict(files={"file": ("s.csv", good)}, data={"colour": "red"}),
         "no-file": dict(data={"club": "driver"}, files={"other": ("s.csv", good)}),
-        "json-syntax": dict(content=b'{"recording": ', headers={"content-type": "application/json"}),
+        "json-syntax": dict(
+            content=b'{"recording": ', headers={"content-type": "application/json"}
+        ),
         "json-not-recording": dict(json={"recording": {"t": [0, 1, 2]}}),
-        "json-bad-marker": dict(json={"recording": {"t": [0.0, 0.01], "markers": {"wrist": [[0, 0, 0]]}}}),
+        "json-bad-marker": dict(
+            json={"recording": {"t": [0.0, 0.01], "markers": {"wrist": [[0, 0, 0]]}}}
+        ),
         "wrong-content-type": dict(content=good, headers={"content-type": "text/plain"}),
         "too-large": dict(files={"file": ("s.csv", big)}),
-        "too-large-chunked": dict(content=iter([big[:3_000_000], big[3_000_000:]]),
-                                  headers={"content-type": "application/json"}),
+        "too-large-chunked": dict(
+            content=iter([big[:3_000_000], big[3_000_000:]]),
+            headers={"content-type": "application/json"},
+        ),
     }[case]
     r = api.request("POST", url, token, **send)
     assert 400 <= r.status_code < 500, r.text
@@ -233,10 +296,15 @@ def test_samples_are_stored_as_compressed_float64_npz(api):
 
 
 def test_pack_unpack_round_trip():
-    tree = {"model": "arm-club", "impact_speed": 51.2, "poorly_identified": ["t_s"],
-            "uncertainties": {"t_s": float("inf"), "tau_smx": 3.5},
-            "history": {"t": [0.0, 0.01, 0.02], "head_speed": [0.0, 1.5, 3.0]},
-            "residuals_mm": {"t": [0.0], "wrist": [1.0]}, "table": [{"factor": "arm", "speed": 50.0}]}
+    tree = {
+        "model": "arm-club",
+        "impact_speed": 51.2,
+        "poorly_identified": ["t_s"],
+        "uncertainties": {"t_s": float("inf"), "tau_smx": 3.5},
+        "history": {"t": [0.0, 0.01, 0.02], "head_speed": [0.0, 1.5, 3.0]},
+        "residuals_mm": {"t": [0.0], "wrist": [1.0]},
+        "table": [{"factor": "arm", "speed": 50.0}],
+    }
     summary, blob = arrays.pack(tree)
     assert "history" not in json.dumps(summary) or summary["history"] == {}
     json.dumps(summary, allow_nan=False)  # storable in any JSON column
@@ -245,16 +313,19 @@ def test_pack_unpack_round_trip():
     assert back["uncertainties"] == {"t_s": None, "tau_smx": 3.5}
 
 
-@pytest.mark.parametrize("spec, status, field", [
-    ({"kind": "dance"}, 422, None),
-    ({"kind": "fit", "model": "two-arms"}, 422, "model"),
-    ({"kind": "fit", "time_budget": -1}, 422, "time_budget"),
-    ({"kind": "fit", "colour": "red"}, 422, "colour"),
-    ({"kind": "study"}, 422, "study"),
-    ({"kind": "optimize"}, 409, None),
-    ({"kind": "optimize", "fit_job_id": 12345}, 422, "fit_job_id"),
-    ({}, 422, None),
-])
+@pytest.mark.parametrize(
+    "spec, status, field",
+    [
+        ({"kind": "dance"}, 422, None),
+        ({"kind": "fit", "model": "two-arms"}, 422, "model"),
+        ({"kind": "fit", "time_budget": -1}, 422, "time_budget"),
+        ({"kind": "fit", "colour": "red"}, 422, "colour"),
+        ({"kind": "study"}, 422, "study"),
+        ({"kind": "optimize"}, 409, None),
+        ({"kind": "optimize", "fit_job_id": 12345}, 422, "fit_job_id"),
+        ({}, 422, None),
+    ],
+)
 def test_bad_job_request(api, spec, status, field):
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
@@ -274,7 +345,9 @@ def test_cancel_a_queued_job(api):
     assert r.status_code == 200 and r.json()["status"] == "cancelled" and r.json()["finished_at"]
     assert api.request("POST", f"/jobs/{job['id']}/cancel", token).status_code == 409
     assert api.request("GET", f"/jobs/{job['id']}/result", token).status_code == 404
-    assert [j["id"] for j in api.request("GET", "/jobs?status=cancelled", token).json()] == [job["id"]]
+    assert [j["id"] for j in api.request("GET", "/jobs?status=cancelled", token).json()] == [
+        job["id"]
+    ]
 
 
 def test_deleting_a_golfer_deletes_his_swings_and_jobs(api):

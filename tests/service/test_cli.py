@@ -18,8 +18,14 @@ DOWNSWING = [sys.executable, "-c", "from app.cli import main; main()"]
 
 
 def _run(args: list[str], env: dict[str, str]) -> subprocess.CompletedProcess:
-    return subprocess.run(DOWNSWING + args, cwd=ROOT, env={**os.environ, **env}, capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        DOWNSWING + args,
+        cwd=ROOT,
+        env={**os.environ, **env},
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 def _free_port() -> int:
@@ -48,8 +54,14 @@ def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
     env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT="0")
     token = _run(["coach", "create", "serve"], env).stdout.strip()
     log = open(tmp_path / "serve.log", "w+")
-    proc = subprocess.Popen(DOWNSWING + ["serve", "--port", str(port)], cwd=ROOT, env={**os.environ, **env},
-                            stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    proc = subprocess.Popen(
+        DOWNSWING + ["serve", "--port", str(port)],
+        cwd=ROOT,
+        env={**os.environ, **env},
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     base = f"http://127.0.0.1:{port}/api/v1"
     try:
         deadline = time.monotonic() + 90
@@ -67,11 +79,20 @@ def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
         assert "viewer" in out
         # The worker it started runs a job.
         h = {"Authorization": f"Bearer {token}"}
-        g = httpx.post(f"{base}/golfers", json={"name": "G", "height_m": 1.8, "mass_kg": 80}, headers=h).json()
-        s = httpx.post(f"{base}/golfers/{g['id']}/swings", files={"file": ("s.csv", swing_csv())}, headers=h).json()
-        job = httpx.post(f"{base}/swings/{s['id']}/jobs", json={"kind": "fit", "time_budget": 1}, headers=h).json()
+        g = httpx.post(
+            f"{base}/golfers", json={"name": "G", "height_m": 1.8, "mass_kg": 80}, headers=h
+        ).json()
+        s = httpx.post(
+            f"{base}/golfers/{g['id']}/swings", files={"file": ("s.csv", swing_csv())}, headers=h
+        ).json()
+        job = httpx.post(
+            f"{base}/swings/{s['id']}/jobs", json={"kind": "fit", "time_budget": 1}, headers=h
+        ).json()
         deadline = time.monotonic() + 120
-        while (status := httpx.get(f"{base}/jobs/{job['id']}", headers=h).json()["status"]) in ("queued", "running"):
+        while (status := httpx.get(f"{base}/jobs/{job['id']}", headers=h).json()["status"]) in (
+            "queued",
+            "running",
+        ):
             assert time.monotonic() < deadline
             time.sleep(0.3)
         assert status == "succeeded", open(tmp_path / "serve.log").read()[-3000:]

@@ -17,14 +17,29 @@ from tests.conftest import ROOT, require_service, service_env, settings_from
 
 def test_docker_compose_config_is_valid():
     exe = shutil.which("docker-compose")
-    require_service("docker-compose", exe is not None, "apt-get install docker-compose (./dev test does)")
-    check = subprocess.run([exe, "-f", "docker-compose.yml", "config", "-q"], cwd=ROOT,
-                           capture_output=True, text=True, timeout=60)
+    require_service(
+        "docker-compose", exe is not None, "apt-get install docker-compose (./dev test does)"
+    )
+    check = subprocess.run(
+        [exe, "-f", "docker-compose.yml", "config", "-q"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert check.returncode == 0, check.stderr
     import yaml
 
-    config = yaml.safe_load(subprocess.run([exe, "-f", "docker-compose.yml", "config"], cwd=ROOT,
-                                           capture_output=True, text=True, timeout=60, check=True).stdout)
+    config = yaml.safe_load(
+        subprocess.run(
+            [exe, "-f", "docker-compose.yml", "config"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=True,
+        ).stdout
+    )
     services = config["services"]
     assert set(services) == {"postgres", "redis", "migrations", "api", "worker"}
     for name in ("postgres", "redis", "api", "worker"):
@@ -33,7 +48,10 @@ def test_docker_compose_config_is_valid():
         env = services[name]["environment"]
         assert env["DOWNSWING_REDIS_URL"].startswith("redis://redis")
         assert env["DOWNSWING_DATABASE_URL"].startswith("postgresql+psycopg://")
-        assert services[name]["depends_on"]["migrations"]["condition"] == "service_completed_successfully"
+        assert (
+            services[name]["depends_on"]["migrations"]["condition"]
+            == "service_completed_successfully"
+        )
     assert "replicas" not in services["worker"].get("deploy", {})  # scalable with --scale
     assert "container_name" not in services["worker"]
 
@@ -64,6 +82,8 @@ def test_migrations_upgrade_downgrade_and_match_the_models(request, tmp_path, ba
     with get_engine(settings).connect() as conn:
         cfg.attributes["connection"] = conn
         command.downgrade(cfg, "base")
-    assert set(sa.inspect(sa.create_engine(settings.sqlalchemy_url)).get_table_names()) <= {"alembic_version"}
+    assert set(sa.inspect(sa.create_engine(settings.sqlalchemy_url)).get_table_names()) <= {
+        "alembic_version"
+    }
     upgrade(settings)
     assert _schema_diff(settings.sqlalchemy_url) == []

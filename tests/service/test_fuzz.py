@@ -27,12 +27,16 @@ schema = schemathesis.openapi.from_asgi("/api/v1/openapi.json", _api.client.app)
 
 
 @schema.parametrize()
-@settings(max_examples=25, deadline=None, derandomize=True,
-          suppress_health_check=list(HealthCheck))
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 def test_no_input_gives_a_server_error(case):
     token = _api.env["DOWNSWING_ADMIN_TOKEN"] if case.path == "/api/v1/coaches" else _token
     response = case.call(headers={"Authorization": f"Bearer {token}"})
-    assert response.status_code < 500, (case.method, case.path, response.status_code, response.text[:500])
+    assert response.status_code < 500, (
+        case.method,
+        case.path,
+        response.status_code,
+        response.text[:500],
+    )
     if response.status_code != 204:
         assert response.headers["content-type"][0].startswith("application/json")
         response.json()  # always JSON, errors included

@@ -45,7 +45,9 @@ def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker)
     start_worker(api.env)
     token = api.coach()
     g = api.golfer(token, name="G. M. Hunt", height_m=1.83, mass_kg=90.0)
-    s1 = api.upload_csv(token, g["id"], swing_csv("gmh"), date="2024-03-01", club="driver", label="first")
+    s1 = api.upload_csv(
+        token, g["id"], swing_csv("gmh"), date="2024-03-01", club="driver", label="first"
+    )
 
     fit = api.job(token, s1["id"], kind="fit", time_budget=FIT_BUDGET)
     done = api.wait(token, fit["id"])
@@ -59,7 +61,9 @@ def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker)
     assert res["kind"] == "fit" and res["job_id"] == fit["id"]
     assert set(data["parameters"]) >= {"tau_smx", "tau_amx", "tau_wmx", "tau_a1", "t_w"}
     assert set(data["uncertainties"]) <= set(data["parameters"])
-    assert data["impact_speed"] == pytest.approx(res["impact_speed"]) and 30 < res["impact_speed"] < 80
+    assert (
+        data["impact_speed"] == pytest.approx(res["impact_speed"]) and 30 < res["impact_speed"] < 80
+    )
     history = data["history"]
     assert len(history["t"]) > 10 and len(history["head_speed"]) == len(history["t"])
     assert len(history["tau_a"]) == len(history["t"])  # torque histories
@@ -73,12 +77,21 @@ def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker)
     o = api.request("GET", f"/jobs/{opt['id']}/result", token).json()["data"]
     assert o["baseline_speed"] == pytest.approx(data["impact_speed"], rel=1e-3)
     assert o["impact_speed"] >= o["baseline_speed"] - 1e-6
-    assert o["gain_percent"] == pytest.approx(100 * (o["impact_speed"] / o["baseline_speed"] - 1), abs=0.05)
+    assert o["gain_percent"] == pytest.approx(
+        100 * (o["impact_speed"] / o["baseline_speed"] - 1), abs=0.05
+    )
     assert len(o["history"]["t"]) == len(o["history"]["head_speed"]) > 10
 
     # A later session: the history shows how he changes over time.
-    s2 = api.upload_csv(token, g["id"], swing_csv("gw"), date="2024-09-01", club="driver", label="second")
-    assert api.wait(token, api.job(token, s2["id"], kind="fit", time_budget=FIT_BUDGET)["id"])["status"] == "succeeded"
+    s2 = api.upload_csv(
+        token, g["id"], swing_csv("gw"), date="2024-09-01", club="driver", label="second"
+    )
+    assert (
+        api.wait(token, api.job(token, s2["id"], kind="fit", time_budget=FIT_BUDGET)["id"])[
+            "status"
+        ]
+        == "succeeded"
+    )
     sessions = api.request("GET", f"/golfers/{g['id']}/history", token).json()["sessions"]
     assert [p["swing_id"] for p in sessions] == [s1["id"], s2["id"]]
     assert [p["date"] for p in sessions] == ["2024-03-01", "2024-09-01"]
@@ -86,7 +99,9 @@ def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker)
     assert sessions[0]["optimized_speed"] == pytest.approx(o["impact_speed"])
     assert sessions[0]["gain_percent"] == pytest.approx(o["gain_percent"])
     assert sessions[1]["optimized_speed"] is None
-    kinds = sorted(r["kind"] for r in api.request("GET", f"/golfers/{g['id']}/results", token).json())
+    kinds = sorted(
+        r["kind"] for r in api.request("GET", f"/golfers/{g['id']}/results", token).json()
+    )
     assert kinds == ["fit", "fit", "optimize"]
     api.close()
 
@@ -97,7 +112,10 @@ def test_study_job_stores_its_table(api, start_worker, study):
     start_worker(api.env)
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
-    assert api.wait(token, api.job(token, s["id"], kind="fit", time_budget=FIT_BUDGET)["id"])["status"] == "succeeded"
+    assert (
+        api.wait(token, api.job(token, s["id"], kind="fit", time_budget=FIT_BUDGET)["id"])["status"]
+        == "succeeded"
+    )
     job = api.job(token, s["id"], kind="study", study=study, time_budget=FIT_BUDGET)
     done = api.wait(token, job["id"])
     assert done["status"] == "succeeded", done
@@ -179,8 +197,16 @@ def test_a_failing_job_records_why(api, start_worker):
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
     # An optimize job whose fit snapshot names a model sim does not have: sim raises.
     with Session(get_engine(api.settings)) as session:
-        row = Job(swing_id=s["id"], golfer_id=s["golfer_id"], coach_id=1, kind="optimize",
-                  options={"fit": {"job_id": 0, "model": "four-arms", "parameters": {}}, "time_budget": 1.0})
+        row = Job(
+            swing_id=s["id"],
+            golfer_id=s["golfer_id"],
+            coach_id=1,
+            kind="optimize",
+            options={
+                "fit": {"job_id": 0, "model": "four-arms", "parameters": {}},
+                "time_budget": 1.0,
+            },
+        )
         session.add(row)
         session.commit()
         job_id = row.id
@@ -196,9 +222,14 @@ def test_jobs_queued_while_no_worker_ran_are_picked_up_at_start(api, start_worke
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
     # A job row whose message was lost (never sent): the row is the source of truth.
     with Session(get_engine(api.settings)) as session:
-        row = Job(swing_id=s["id"], golfer_id=s["golfer_id"], coach_id=1, kind="fit",
-                  options={"time_budget": 1.0},
-                  created_at=dt.datetime.now(dt.UTC) - dt.timedelta(seconds=30))
+        row = Job(
+            swing_id=s["id"],
+            golfer_id=s["golfer_id"],
+            coach_id=1,
+            kind="fit",
+            options={"time_budget": 1.0},
+            created_at=dt.datetime.now(dt.UTC) - dt.timedelta(seconds=30),
+        )
         session.add(row)
         session.commit()
         job_id = row.id

@@ -11,9 +11,13 @@ from app.security import create_coach
 router = APIRouter(prefix="/coaches", tags=["coaches"])
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, response_model=CoachCreated,
-             dependencies=[Depends(require_admin)],
-             summary="Create a coach (admin token); the answer carries his API token once")
+@router.post(
+    "",
+    status_code=status.HTTP_201_CREATED,
+    response_model=CoachCreated,
+    dependencies=[Depends(require_admin)],
+    summary="Create a coach (admin token); the answer carries his API token once",
+)
 def create(body: CoachCreate, session: SessionDep) -> CoachCreated:
     coach, token = create_coach(session, body.name)
     return CoachCreated(id=coach.id, name=coach.name, created_at=coach.created_at, token=token)

@@ -8,9 +8,15 @@ from sqlmodel import select
 from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
 from app.api.errors import owned
 from app.api.present import results_where
-from app.models import Golfer, JobStatus, Job, Result, Swing, utcnow
-from app.schemas import (GolferCreate, GolferHistory, GolferPublic, GolferUpdate, ResultPublic,
-                         SessionPoint)
+from app.models import Golfer, Job, JobStatus, Result, Swing, utcnow
+from app.schemas import (
+    GolferCreate,
+    GolferHistory,
+    GolferPublic,
+    GolferUpdate,
+    ResultPublic,
+    SessionPoint,
+)
 
 router = APIRouter(prefix="/golfers", tags=["golfers"])
 
@@ -26,8 +32,11 @@ def body_parameters(height_m: float, mass_kg: float) -> dict[str, float]:
 
 @router.post("", status_code=status.HTTP_201_CREATED, response_model=GolferPublic)
 def create(body: GolferCreate, coach: CoachDep, session: SessionDep) -> Golfer:
-    golfer = Golfer(coach_id=coach.id, parameters=body_parameters(body.height_m, body.mass_kg),
-                    **body.model_dump())
+    golfer = Golfer(
+        coach_id=coach.id,
+        parameters=body_parameters(body.height_m, body.mass_kg),
+        **body.model_dump(),
+    )
     session.add(golfer)
     session.commit()
     session.refresh(golfer)
@@ -35,9 +44,16 @@ def create(body: GolferCreate, coach: CoachDep, session: SessionDep) -> Golfer:
 
 
 @router.get("", response_model=list[GolferPublic])
-def list_(coach: CoachDep, session: SessionDep,
-          offset: Offset = 0, limit: Limit = 100) -> list[Golfer]:
-    q = select(Golfer).where(Golfer.coach_id == coach.id).order_by(Golfer.id).offset(offset).limit(limit)
+def list_(
+    coach: CoachDep, session: SessionDep, offset: Offset = 0, limit: Limit = 100
+) -> list[Golfer]:
+    q = (
+        select(Golfer)
+        .where(Golfer.coach_id == coach.id)
+        .order_by(Golfer.id)
+        .offset(offset)
+        .limit(limit)
+    )
     return list(session.exec(q).all())
 
 
@@ -46,8 +62,11 @@ def read(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Golfer:
     return owned(session, Golfer, golfer_id, coach)
 
 
-@router.patch("/{golfer_id}", response_model=GolferPublic,
-              summary="Update; a new height or mass rescales his body parameters")
+@router.patch(
+    "/{golfer_id}",
+    response_model=GolferPublic,
+    summary="Update; a new height or mass rescales his body parameters",
+)
 def update(golfer_id: Id, body: GolferUpdate, coach: CoachDep, session: SessionDep) -> Golfer:
     golfer = owned(session, Golfer, golfer_id, coach)
     changes = body.model_dump(exclude_unset=True, exclude_none=True)
@@ -62,8 +81,11 @@ def update(golfer_id: Id, body: GolferUpdate, coach: CoachDep, session: SessionD
     return golfer
 
 
-@router.delete("/{golfer_id}", status_code=status.HTTP_204_NO_CONTENT,
-               summary="Delete him with his swings, jobs and results")
+@router.delete(
+    "/{golfer_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    summary="Delete him with his swings, jobs and results",
+)
 def delete(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Response:
     golfer = owned(session, Golfer, golfer_id, coach)
     session.delete(golfer)  # the foreign keys cascade to swings, jobs and results
@@ -71,22 +93,32 @@ def delete(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Response:
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
-@router.get("/{golfer_id}/results", response_model=list[ResultPublic],
-            summary="All results of his swings, newest first")
-def results(golfer_id: Id, coach: CoachDep, session: SessionDep,
-            kind: str | None = Query(None, pattern="^(fit|optimize|study)$"),
-            include_arrays: bool = Query(False, description="include histories and residuals")
-            ) -> list[ResultPublic]:
+@router.get(
+    "/{golfer_id}/results",
+    response_model=list[ResultPublic],
+    summary="All results of his swings, newest first",
+)
+def results(
+    golfer_id: Id,
+    coach: CoachDep,
+    session: SessionDep,
+    kind: str | None = Query(None, pattern="^(fit|optimize|study)$"),
+    include_arrays: bool = Query(False, description="include histories and residuals"),
+) -> list[ResultPublic]:
     owned(session, Golfer, golfer_id, coach)
     return results_where(session, Result.golfer_id == golfer_id, kind, include_arrays)
 
 
-@router.get("/{golfer_id}/history", response_model=GolferHistory,
-            summary="How his fitted strengths and speed change across sessions")
+@router.get(
+    "/{golfer_id}/history",
+    response_model=GolferHistory,
+    summary="How his fitted strengths and speed change across sessions",
+)
 def history(golfer_id: Id, coach: CoachDep, session: SessionDep) -> GolferHistory:
     owned(session, Golfer, golfer_id, coach)
     rows = session.exec(
-        select(Result, Swing).join(Swing, Swing.id == Result.swing_id)
+        select(Result, Swing)
+        .join(Swing, Swing.id == Result.swing_id)
         .join(Job, Job.id == Result.job_id)
         .where(Result.golfer_id == golfer_id, Job.status == JobStatus.succeeded)
         .order_by(Swing.recorded_on, Swing.id, Result.id)
@@ -103,14 +135,21 @@ def history(golfer_id: Id, coach: CoachDep, session: SessionDep) -> GolferHistor
         s = result.summary
         params = s.get("parameters", {})
         opt = latest_opt.get(swing.id)
-        sessions.append(SessionPoint(
-            swing_id=swing.id, date=swing.recorded_on, club=swing.club, label=swing.label,
-            fit_job_id=result.job_id, model=s.get("model", ""), impact_speed=result.impact_speed,
-            rms_residual_mm=s.get("rms_residual_mm"),
-            strengths={k: params.get(k) for k in STRENGTHS if k in params},
-            parameters=params, uncertainties=s.get("uncertainties", {}),
-            optimized_speed=opt.impact_speed if opt else None,
-            gain_percent=opt.summary.get("gain_percent") if opt else None,
-        ))
+        sessions.append(
+            SessionPoint(
+                swing_id=swing.id,
+                date=swing.recorded_on,
+                club=swing.club,
+                label=swing.label,
+                fit_job_id=result.job_id,
+                model=s.get("model", ""),
+                impact_speed=result.impact_speed,
+                rms_residual_mm=s.get("rms_residual_mm"),
+                strengths={k: params.get(k) for k in STRENGTHS if k in params},
+                parameters=params,
+                uncertainties=s.get("uncertainties", {}),
+                optimized_speed=opt.impact_speed if opt else None,
+                gain_percent=opt.summary.get("gain_percent") if opt else None,
+            )
+        )
     return GolferHistory(golfer_id=golfer_id, sessions=sessions)
-

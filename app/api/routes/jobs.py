@@ -16,8 +16,13 @@ router = APIRouter(prefix="/jobs", tags=["jobs"])
 
 
 @router.get("", response_model=list[JobPublic], summary="The coach's jobs, newest first")
-def list_(coach: CoachDep, session: SessionDep, status_: Status | None = Query(None, alias="status"),
-          offset: Offset = 0, limit: Limit = 100) -> list[Job]:
+def list_(
+    coach: CoachDep,
+    session: SessionDep,
+    status_: Status | None = Query(None, alias="status"),
+    offset: Offset = 0,
+    limit: Limit = 100,
+) -> list[Job]:
     q = select(Job).where(Job.coach_id == coach.id)
     if status_:
         q = q.where(Job.status == status_)
@@ -29,28 +34,49 @@ def read(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
     return owned(session, Job, job_id, coach)
 
 
-@router.post("/{job_id}/cancel", response_model=JobPublic,
-             summary="Cancel: a queued job at once, a running one at its next progress check")
+@router.post(
+    "/{job_id}/cancel",
+    response_model=JobPublic,
+    summary="Cancel: a queued job at once, a running one at its next progress check",
+)
 def cancel(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
     job = owned(session, Job, job_id, coach)
     if job.status in TERMINAL:
         raise HTTPException(status.HTTP_409_CONFLICT, f"job {job_id} has already {job.status}")
     # Conditional updates, because a worker may be changing the row at the same moment.
-    session.exec(update(Job).where(Job.id == job_id, Job.status == JobStatus.queued)
-                 .values(status=JobStatus.cancelled, cancel_requested=True, finished_at=utcnow(),
-                         message="cancelled before it started"))
-    session.exec(update(Job).where(Job.id == job_id, Job.status == JobStatus.running)
-                 .values(cancel_requested=True, message="cancel requested"))
+    session.exec(
+        update(Job)
+        .where(Job.id == job_id, Job.status == JobStatus.queued)
+        .values(
+            status=JobStatus.cancelled,
+            cancel_requested=True,
+            finished_at=utcnow(),
+            message="cancelled before it started",
+        )
+    )
+    session.exec(
+        update(Job)
+        .where(Job.id == job_id, Job.status == JobStatus.running)
+        .values(cancel_requested=True, message="cancel requested")
+    )
     session.commit()
     session.refresh(job)
     return job
 
 
-@router.get("/{job_id}/result", response_model=ResultPublic, summary="The result of a succeeded job")
-def result(job_id: Id, coach: CoachDep, session: SessionDep,
-           include_arrays: bool = Query(True, description="include histories and residuals")) -> ResultPublic:
+@router.get(
+    "/{job_id}/result", response_model=ResultPublic, summary="The result of a succeeded job"
+)
+def result(
+    job_id: Id,
+    coach: CoachDep,
+    session: SessionDep,
+    include_arrays: bool = Query(True, description="include histories and residuals"),
+) -> ResultPublic:
     job = owned(session, Job, job_id, coach)
     row = session.exec(select(Result).where(Result.job_id == job.id)).first()
     if row is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"job {job_id} has no result (it is {job.status})")
+        raise HTTPException(
+            status.HTTP_404_NOT_FOUND, f"job {job_id} has no result (it is {job.status})"
+        )
     return result_public(row, include_arrays)
