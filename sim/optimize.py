@@ -240,8 +240,10 @@ def optimize(
             _compass(cost, cost.best_u, lo, hi, tracker)
     except BudgetExpired:
         stopped = True
+    # A budget spent before the first batch leaves the given swing as the best known.
+    best_u = u0 if cost.best_u is None else cost.best_u
     best = dict(held)
-    best.update(zip(names, (float(v) for v in cost.params(cost.best_u[None, :])[0])))
+    best.update(zip(names, (float(v) for v in cost.params(best_u[None, :])[0])))
     swing = simulate(m, best, sample=HISTORY_SAMPLE)
     ev.n_simulations += 4  # the two sampled swings, each simulated twice
     tracker.report(1.0, "search done", cost.best_cost)

@@ -60,10 +60,24 @@ def test_optimize_cancel_budget_progress():
     model, params = preset("gmh")
     with pytest.raises(Cancelled):
         optimize(model, params, cancel=lambda: True)
-    # A tenth of the unhurried search's time: expiry is certain on any machine.
-    budget = 0.1 * optimize(model, params, "timing").wall_time_s
+    # A tenth of the unhurried search's time: expiry is certain on any machine, and the search
+    # cut short has run fewer simulations than the whole one (however slow the machine).
+    optimize(model, params, "paper", time_budget=0.0)  # kernels loaded: the time is the search's
+    unhurried = optimize(model, params, "timing")
+    budget = 0.1 * unhurried.wall_time_s
     events = []
     r = optimize(model, params, "timing", progress=events.append, time_budget=budget)
-    assert r.stopped_early and r.wall_time_s < budget + 0.5
+    assert r.stopped_early, (budget, r.wall_time_s)
+    assert r.n_simulations < unhurried.n_simulations
+    assert r.impact_speed >= r.baseline_speed - 1e-9
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
+
+
+def test_budget_spent_before_the_first_batch_returns_the_given_swing():
+    """A zero budget expires before any trial: the golfer's own swing comes back, stopped early."""
+    model, params = preset("gmh")
+    r = optimize(model, params, "paper", time_budget=0.0)
+    assert r.stopped_early
+    assert r.impact_speed == pytest.approx(r.baseline_speed, rel=1e-12)
+    assert r.parameters["t_w"] == pytest.approx(params["t_w"])
