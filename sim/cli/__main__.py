@@ -1,0 +1,5 @@
+"""``python -m sim.cli``: the scientist's commands without the service's."""
+
+from sim.cli import main
+
+main()
