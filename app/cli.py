@@ -7,15 +7,35 @@ import os
 import signal
 import subprocess
 import sys
+from typing import TYPE_CHECKING, Any
 
 import typer
-from rich.console import Console
 
-from app.core.config import get_settings
 from sim.cli import app
 
-# Messages go to stderr, unwrapped (URLs stay whole); stdout carries only the token.
-console = Console(stderr=True, soft_wrap=True)
+if TYPE_CHECKING:
+    from app.core.config import Settings
+
+
+def get_settings() -> Settings:
+    """The service's settings, imported on first use: the scientist's commands start without
+    pydantic-settings."""
+    from app.core.config import get_settings as settings
+
+    return settings()
+
+
+class _Console:
+    """Messages go to stderr, unwrapped (URLs stay whole); stdout carries only the token.
+    rich's Console is made on first use, for the same reason as :func:`get_settings`."""
+
+    def print(self, *args: Any, **kwargs: Any) -> None:
+        from rich.console import Console
+
+        Console(stderr=True, soft_wrap=True).print(*args, **kwargs)
+
+
+console = _Console()
 db_app = typer.Typer(no_args_is_help=True, help="Database schema (Alembic migrations).")
 coach_app = typer.Typer(no_args_is_help=True, help="Coach accounts.")
 app.add_typer(db_app, name="db")
