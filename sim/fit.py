@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
+from sim.jsonable import finite_float
 from sim.models import Model, ParameterError, get_model
 from sim.presets import (
     SECTION_2B_TORQUES,
@@ -152,8 +153,8 @@ class FitResult:
             "poorly_identified": self.poorly_identified,
             "rms_residual_mm": self.rms_residual_mm,
             "residuals_mm": self.residuals_mm,
-            "impact_speed": _clean(self.impact_speed),
-            "impact_time": _clean(self.impact_time),
+            "impact_speed": finite_float(self.impact_speed),
+            "impact_time": finite_float(self.impact_time),
             "history": self.history,
             "fitted": self.fitted,
             "n_simulations": self.n_simulations,
@@ -165,10 +166,6 @@ class FitResult:
         if self.shoulder_impact is not None:
             out["shoulder_impact"] = self.shoulder_impact
         return out
-
-
-def _clean(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
 
 # --- residuals ---------------------------------------------------------------------------------

@@ -12,19 +12,22 @@ from typing import Any
 import numpy as np
 
 
-def finite(obj: Any) -> Any:
+def finite(obj: Any, digits: int | None = None) -> Any:
     """``obj`` with every non-finite float replaced by None, recursively through dicts, lists,
-    tuples and numpy arrays (which become lists); numpy scalars become Python numbers."""
+    tuples and numpy arrays (which become lists); numpy scalars become Python numbers, and
+    with ``digits`` every float is rounded to that many decimals."""
     if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
+        if not math.isfinite(obj):
+            return None
+        return obj if digits is None else round(obj, digits)
     if isinstance(obj, dict):
-        return {k: finite(v) for k, v in obj.items()}
+        return {k: finite(v, digits) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [finite(v) for v in obj]
+        return [finite(v, digits) for v in obj]
     if isinstance(obj, np.ndarray):
-        return finite(obj.tolist())
+        return finite(obj.tolist(), digits)
     if isinstance(obj, np.generic):
-        return finite(obj.item())
+        return finite(obj.item(), digits)
     return obj
 
 

@@ -39,6 +39,7 @@ from sim.integrate import (
     STATUS_OK,
     integrate_batch,
 )
+from sim.jsonable import finite, finite_float
 from sim.models import ArrayLike, Model, get_model
 
 #: Fixed RK4 step, s.  Impact speeds agree with a DOP853 rtol 1e-10 reference within 0.01 m/s
@@ -195,19 +196,15 @@ class SwingResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN becomes None)."""
-
-        def clean(x: float) -> float | None:
-            return None if not np.isfinite(x) else float(x)
-
         out: dict[str, Any] = {
             "model": self.model,
             "reached_ball": self.reached_ball,
-            "impact_time": clean(self.impact_time),
-            "impact_speed": clean(self.impact_speed),
-            "max_speed": clean(self.max_speed),
-            "max_speed_time": clean(self.max_speed_time),
-            "release_time": clean(self.release_time),
-            "impact_angles": {k: clean(v) for k, v in self.impact_angles.items()},
+            "impact_time": finite_float(self.impact_time),
+            "impact_speed": finite_float(self.impact_speed),
+            "max_speed": finite_float(self.max_speed),
+            "max_speed_time": finite_float(self.max_speed_time),
+            "release_time": finite_float(self.release_time),
+            "impact_angles": finite(self.impact_angles),
             "parameters": self.parameters,
         }
         if self.history:
@@ -217,9 +214,7 @@ class SwingResult:
 
 def history_to_json(hist: Mapping[str, np.ndarray]) -> dict[str, list[float | None]]:
     """History arrays as lists, NaN as None, rounded to 1 µm / 0.1 mN m precision."""
-    return {
-        k: [None if not np.isfinite(x) else round(float(x), 7) for x in v] for k, v in hist.items()
-    }
+    return {k: finite(np.asarray(v, dtype=float), digits=7) for k, v in hist.items()}
 
 
 def sample_times(t_end: float, sample: float) -> np.ndarray:
