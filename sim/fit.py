@@ -38,7 +38,7 @@ from sim.presets import (
     standard_man,
 )
 from sim.progress import CancelCheck, ProgressCallback, Tracker
-from sim.recording import Recording, RecordingError
+from sim.recording import Recording, RecordingError, plane_angle
 from sim.simulate import history_to_json, simulate, simulate_batch
 from sim.trials import BudgetExpired, Evaluator, Space, monotone
 
@@ -171,11 +171,6 @@ class FitResult:
 # --- residuals ---------------------------------------------------------------------------------
 
 
-def _angle(v: np.ndarray) -> np.ndarray:
-    """θ of (y, z) vectors in the convention direction = (sin θ, −cos θ)."""
-    return np.arctan2(v[..., 0], -v[..., 1])
-
-
 def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
@@ -218,8 +213,8 @@ class Residuals:
             miss = self.weight * (batch.impact_angles()[:, 0] - self.target)
             r = np.column_stack([r, miss])
         else:
-            arm = _angle(pos["wrist"])
-            club = _angle(pos["head"] - pos["wrist"])
+            arm = plane_angle(pos["wrist"])
+            club = plane_angle(pos["head"] - pos["wrist"])
             model = 1e3 * np.concatenate([arm, club], axis=1)
             r = 1e3 * _wrap((model - self.data) * 1e-3)
         return np.where(np.isfinite(r), r, MISSING_RESIDUAL)
@@ -337,12 +332,12 @@ def first_frame_geometry(
     else:
         shoulder = params["y1"] * np.array([math.cos(th_s), math.sin(th_s)])
     arm_v, club_v = wrist - shoulder, club - wrist
-    arm = float(_angle(arm_v))
+    arm = float(plane_angle(arm_v))
     return {
         "z2": -float(np.hypot(*arm_v)),
         "z5": -float(np.hypot(*club_v)),
         "theta_arm0": float(_wrap(np.array(arm - th_s))),
-        "theta_grip0": float(_wrap(np.array(float(_angle(club_v)) - arm))),
+        "theta_grip0": float(_wrap(np.array(float(plane_angle(club_v)) - arm))),
     }
 
 

@@ -133,9 +133,9 @@ def _as_points(
     return a
 
 
-def _angles(v: np.ndarray) -> np.ndarray:
-    """Angle θ of each (y, z) row in the convention direction = (sin θ, -cos θ)."""
-    return np.arctan2(v[:, 0], -v[:, 1])
+def plane_angle(v: np.ndarray) -> np.ndarray:
+    """Angle θ of (y, z) vectors (the last axis) in the convention direction = (sin θ, -cos θ)."""
+    return np.arctan2(v[..., 0], -v[..., 1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,8 +213,8 @@ class Recording:
         positive; the first wrist cock (club - arm) lies in (-π, π], so Table 1's cocked club
         comes back as -2.792 - 2.242 = -5.034 rad.  Both are then unwrapped in time.
         """
-        arm = np.unwrap(_angles(self.wrist))
-        club = np.unwrap(_angles(self.club - self.wrist))
+        arm = np.unwrap(plane_angle(self.wrist))
+        club = np.unwrap(plane_angle(self.club - self.wrist))
         arm -= 2.0 * np.pi * np.ceil((arm[0] - np.pi / 2) / (2.0 * np.pi))
         club -= 2.0 * np.pi * np.ceil((club[0] - arm[0] - np.pi) / (2.0 * np.pi))
         return arm, club
