@@ -76,6 +76,12 @@ ROWS = R_BAD + 1
 S_STATUS, S_T_IMPACT, S_V_IMPACT, S_V_MAX, S_T_VMAX, S_T_RELEASE, S_T_END, S_STEPS = range(8)
 SUMMARY = 8
 STATUS_OK, STATUS_NO_IMPACT, STATUS_DIVERGED = 0, 1, 2
+#: What each status means, the one wording every caller reports.
+STATUS_MESSAGES = {
+    STATUS_OK: "the club head reaches the ball",
+    STATUS_NO_IMPACT: "the club head never reaches the ball",
+    STATUS_DIVERGED: "the swing diverges (its state stops being finite) before reaching the ball",
+}
 
 
 _FAST = {"contract"}

@@ -185,7 +185,7 @@ def optimize(
     tracker = Tracker(monotone(progress), cancel, time_budget)
     baseline = simulate(m, held, sample=HISTORY_SAMPLE)
     if not baseline.reached_ball:
-        raise ParameterError("the given swing never reaches the ball: nothing to improve on")
+        raise ParameterError(f"in the given swing {baseline.outcome}: nothing to improve on")
     bound = None
     if "shoulders" in m.bodies:
         bound = (

@@ -36,6 +36,7 @@ from sim.integrate import (
     S_T_VMAX,
     S_V_IMPACT,
     S_V_MAX,
+    STATUS_MESSAGES,
     STATUS_OK,
     integrate_batch,
 )
@@ -67,6 +68,10 @@ class BatchResult:
     def ok(self) -> np.ndarray:
         """True where the swing reached the ball."""
         return self.status == STATUS_OK
+
+    def outcome(self, i: int = 0) -> str:
+        """What became of swing ``i``, in words (the integrator's status message)."""
+        return STATUS_MESSAGES[int(self.status[i])]
 
     def impact_angles(self) -> np.ndarray:
         """Absolute body angles θ_k at impact, (N, bodies)."""
@@ -186,6 +191,8 @@ class SwingResult:
     model: str
     parameters: dict[str, float]
     reached_ball: bool
+    #: What became of the swing, in words: :data:`sim.integrate.STATUS_MESSAGES`.
+    outcome: str
     impact_time: float
     impact_speed: float
     max_speed: float
@@ -199,6 +206,7 @@ class SwingResult:
         out: dict[str, Any] = {
             "model": self.model,
             "reached_ball": self.reached_ball,
+            "outcome": self.outcome,
             "impact_time": finite_float(self.impact_time),
             "impact_speed": finite_float(self.impact_speed),
             "max_speed": finite_float(self.max_speed),
@@ -247,6 +255,7 @@ def simulate(
         model=model.name,
         parameters={k: float(v[0]) for k, v in table.items()},
         reached_ball=bool(first.ok[0]),
+        outcome=first.outcome(0),
         impact_time=float(first.impact_time[0]),
         impact_speed=float(first.impact_speed[0]),
         max_speed=float(first.max_speed[0]),

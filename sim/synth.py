@@ -44,7 +44,7 @@ def synthesize(
         raise ParameterError(f"sample interval {dt!r} s must be positive")
     first = simulate_batch(model, params, 1)
     if not first.ok[0]:
-        raise ParameterError("the swing never reaches the ball: nothing to record")
+        raise ParameterError(f"{first.outcome(0)}: nothing to record")
     t_impact = float(first.impact_time[0])
     t = sample_times(t_impact, dt)
     t = t[t < t_impact]

@@ -132,3 +132,16 @@ def test_installed_console_script_exit_status() -> None:
     assert bad.stderr.strip().splitlines() == [
         "downswing: error: unknown preset 'nope' (known: lampsas, lampsas-2b, bjh, gmh, gw)"
     ]
+
+
+def test_a_swing_that_never_reaches_the_ball_says_so_in_one_wording() -> None:
+    """The integrator's status message, the same in every command (t_max cuts the swing short)."""
+    short = ["--preset", "gmh", "--set", "t_max=0.05"]
+    result = runner.invoke(app, ["simulate", *short])
+    assert result.exit_code == 0
+    assert result.stdout.strip() == "gmh: the club head never reaches the ball"
+    assert run_json("simulate", *short)["outcome"] == "the club head never reaches the ball"
+    for command in ("optimize", "synth"):
+        result = runner.invoke(app, [command, *short])
+        assert result.exit_code == 2, command
+        assert "the club head never reaches the ball" in result.stderr, command

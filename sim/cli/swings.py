@@ -47,7 +47,7 @@ def simulate(
 
     def human() -> None:
         if not result.reached_ball:
-            typer.echo(f"{preset_name}: the club head never reached the ball")
+            typer.echo(f"{preset_name}: {result.outcome}")
             return
         typer.echo(f"{preset_name} ({model})")
         typer.echo(
