@@ -27,7 +27,6 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from sim.jsonable import finite_float
 from sim.models import Model, ParameterError, get_model
 from sim.presets import (
     SECTION_2B_TORQUES,
@@ -39,6 +38,7 @@ from sim.presets import (
 )
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.recording import Recording, RecordingError, plane_angle
+from sim.results import HistoryJSON, SearchResult
 from sim.simulate import history_to_json, simulate, simulate_batch
 from sim.trials import BudgetExpired, Evaluator, Space, monotone
 
@@ -121,45 +121,29 @@ T_POST = 0.05
 HISTORY_SAMPLE = 0.005
 
 
-@dataclass
-class FitResult:
+@dataclass(kw_only=True)
+class FitResult(SearchResult):
     """A fitted swing: parameters (the held ones included), their σ for the free ones, the fit's
     residuals and the swing it implies.  Lengths m, times s, torques N m, speeds m/s."""
 
-    model: str
-    parameters: dict[str, float]
-    free: tuple[str, ...]
     uncertainties: dict[str, float | None]
     poorly_identified: list[str]
     rms_residual_mm: float
     residuals_mm: dict[str, list[float]]
-    impact_speed: float
-    impact_time: float
     shoulder_impact: dict[str, float] | None
-    history: dict[str, list]
-    fitted: dict[str, list]
+    fitted: HistoryJSON
     cost: float
-    n_simulations: int
-    wall_time_s: float
-    stopped_early: bool = False
     stages: list[dict[str, Any]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (docs/sim-api.md); an unbounded σ is None."""
         out = {
-            "model": self.model,
-            "parameters": self.parameters,
+            **super().to_dict(),
             "uncertainties": self.uncertainties,
             "poorly_identified": self.poorly_identified,
             "rms_residual_mm": self.rms_residual_mm,
             "residuals_mm": self.residuals_mm,
-            "impact_speed": finite_float(self.impact_speed),
-            "impact_time": finite_float(self.impact_time),
-            "history": self.history,
             "fitted": self.fitted,
-            "n_simulations": self.n_simulations,
-            "wall_time_s": self.wall_time_s,
-            "stopped_early": self.stopped_early,
             "cost": self.cost,
             "stages": self.stages,
         }
@@ -506,7 +490,7 @@ def _result(
     params = ev.params(space.names, x)
     swing = simulate(m, params, sample=HISTORY_SAMPLE)
     at_rec = simulate_batch(m, params, 1, t_samples=np.asarray(rec.t), t_post=T_POST)
-    ev.n_simulations += 3
+    ev.n_simulations += swing.n_simulations + at_rec.n_simulations
     pos = at_rec.positions()
     markers = {"wrist": ("wrist", rec.wrist), "club": ("head", rec.club)}
     if rec.shoulder is not None:

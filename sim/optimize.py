@@ -33,6 +33,7 @@ from scipy.optimize import differential_evolution
 
 from sim.models import ParameterError, get_model
 from sim.progress import CancelCheck, ProgressCallback, Tracker
+from sim.results import HistoryJSON, SearchResult
 from sim.simulate import history_to_json, simulate
 from sim.trials import BudgetExpired, Evaluator, monotone
 
@@ -81,40 +82,23 @@ POLISH_TOL = 1.0e-4
 HISTORY_SAMPLE = 0.005
 
 
-@dataclass
-class OptimizeResult:
+@dataclass(kw_only=True)
+class OptimizeResult(SearchResult):
     """A near-optimal swing and the golfer's own (baseline) swing.  Speeds m/s."""
 
-    model: str
-    free: tuple[str, ...]
-    parameters: dict[str, float]
     baseline_speed: float
-    impact_speed: float
     gain_percent: float
     shoulder_bound: float | None
     shoulder_impact: float | None
-    history: dict[str, list]
-    baseline_history: dict[str, list]
-    impact_time: float
-    n_simulations: int
-    wall_time_s: float
-    stopped_early: bool = False
+    baseline_history: HistoryJSON
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (docs/sim-api.md)."""
         out = {
-            "model": self.model,
-            "free": list(self.free),
-            "parameters": self.parameters,
+            **super().to_dict(),
             "baseline_speed": self.baseline_speed,
-            "impact_speed": self.impact_speed,
             "gain_percent": self.gain_percent,
-            "history": self.history,
             "baseline_history": self.baseline_history,
-            "impact_time": self.impact_time,
-            "n_simulations": self.n_simulations,
-            "wall_time_s": self.wall_time_s,
-            "stopped_early": self.stopped_early,
         }
         if self.shoulder_bound is not None:
             out["shoulder_constraint"] = {
@@ -245,7 +229,7 @@ def optimize(
     best = dict(held)
     best.update(zip(names, (float(v) for v in cost.params(best_u[None, :])[0])))
     swing = simulate(m, best, sample=HISTORY_SAMPLE)
-    ev.n_simulations += 4  # the two sampled swings, each simulated twice
+    ev.n_simulations += baseline.n_simulations + swing.n_simulations
     tracker.report(1.0, "search done", cost.best_cost)
     return OptimizeResult(
         model=m.name,

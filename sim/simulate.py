@@ -69,6 +69,11 @@ class BatchResult:
         """True where the swing reached the ball."""
         return self.status == STATUS_OK
 
+    @property
+    def n_simulations(self) -> int:
+        """Swings simulated: one per row."""
+        return int(self.rows.shape[0])
+
     def outcome(self, i: int = 0) -> str:
         """What became of swing ``i``, in words (the integrator's status message)."""
         return STATUS_MESSAGES[int(self.status[i])]
@@ -193,6 +198,8 @@ class SwingResult:
     reached_ball: bool
     #: What became of the swing, in words: :data:`sim.integrate.STATUS_MESSAGES`.
     outcome: str
+    #: Simulations it took: one, and one more to sample the history.
+    n_simulations: int
     impact_time: float
     impact_speed: float
     max_speed: float
@@ -241,6 +248,7 @@ def simulate(
     model = get_model(model) if isinstance(model, str) else model
     first = simulate_batch(model, params, 1, t_post=t_post, h=h)
     hist: dict[str, np.ndarray] = {}
+    n_simulations = first.n_simulations
     if sample is not None:
         t_end = first.impact_time[0] if first.ok[0] else float(first.rows[0][G_TMAX])
         t_end = t_end + t_post
@@ -248,7 +256,9 @@ def simulate(
         # Include the impact instant itself so a history ends on the ball.
         if first.ok[0] and ts[-1] < t_end - 1e-12:
             ts = np.append(ts, t_end)
-        hist = simulate_batch(model, params, 1, t_samples=ts, t_post=t_post, h=h).history(0)
+        sampled = simulate_batch(model, params, 1, t_samples=ts, t_post=t_post, h=h)
+        hist = sampled.history(0)
+        n_simulations += sampled.n_simulations
     table = model.table(params, 1)
     angles = first.impact_angles()[0]
     return SwingResult(
@@ -256,6 +266,7 @@ def simulate(
         parameters={k: float(v[0]) for k, v in table.items()},
         reached_ball=bool(first.ok[0]),
         outcome=first.outcome(0),
+        n_simulations=n_simulations,
         impact_time=float(first.impact_time[0]),
         impact_speed=float(first.impact_speed[0]),
         max_speed=float(first.max_speed[0]),

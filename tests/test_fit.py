@@ -13,6 +13,7 @@ signs).  Tolerances, with reasons:
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 
@@ -188,3 +189,22 @@ def test_fit_cancel_budget_progress():
     assert math.isfinite(result.rms_residual_mm)
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
+
+
+def test_simulation_count_is_every_swing_integrated(monkeypatch):
+    """n_simulations counts every row the integrator was handed: trials, Jacobians, the result's
+    sampled swings."""
+    # The module, not the function sim.simulate that shares its name.
+    simulate_module = importlib.import_module("sim.simulate")
+    model, params = preset("gmh")
+    rec = synthesize(model, params, noise_mm=NOISE_MM, seed=1)
+    rows = []
+    integrate = simulate_module.integrate_batch
+
+    def counting(batch, *args, **kwargs):
+        rows.append(batch.shape[0])
+        return integrate(batch, *args, **kwargs)
+
+    monkeypatch.setattr(simulate_module, "integrate_batch", counting)
+    result = fit(rec, model, start=params, time_budget=1.0)
+    assert result.n_simulations == sum(rows) > 0

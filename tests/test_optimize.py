@@ -9,6 +9,7 @@ the shoulder angle at impact held (to 1e-3 rad) at the matched swing's.
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import pytest
@@ -81,3 +82,20 @@ def test_budget_spent_before_the_first_batch_returns_the_given_swing():
     assert r.stopped_early
     assert r.impact_speed == pytest.approx(r.baseline_speed, rel=1e-12)
     assert r.parameters["t_w"] == pytest.approx(params["t_w"])
+
+
+def test_simulation_count_is_every_swing_integrated(monkeypatch):
+    """n_simulations is counted where swings are integrated: it equals the rows the integrator
+    was handed, baseline and sampled histories included."""
+    # The module, not the function sim.simulate that shares its name.
+    simulate_module = importlib.import_module("sim.simulate")
+    rows = []
+    integrate = simulate_module.integrate_batch
+
+    def counting(batch, *args, **kwargs):
+        rows.append(batch.shape[0])
+        return integrate(batch, *args, **kwargs)
+
+    monkeypatch.setattr(simulate_module, "integrate_batch", counting)
+    r = optimize(*preset("gmh"), "paper")
+    assert r.n_simulations == sum(rows) > 0
