@@ -207,7 +207,18 @@ def _tanh(x: float) -> float:
 
 
 @njit(inline="always")
-def _torque_law(t, c0, c1, c2, cap, a, lam, t_sw, s, t2) -> float:
+def _torque_law(
+    t: float,
+    c0: float,
+    c1: float,
+    c2: float,
+    cap: float,
+    a: float,
+    lam: float,
+    t_sw: float,
+    s: float,
+    t2: float,
+) -> float:
     tau = min(max(c0 + t * (c1 + t * c2), -cap), cap)
     tau += a * _tanh(lam * (t - t_sw)) + s * max(t - t2, 0.0)
     return min(max(tau, -cap), cap)
@@ -259,7 +270,7 @@ def stop_torque(row: np.ndarray, j: int, q: float, qd: float) -> float:
 def spring_torque(row: np.ndarray, j: int, q: float, qd: float) -> float:
     """Torsion spring and damper on a joint (the shaft): −C_s (q − q_rest) − D_s q̇."""
     o = J_BASE + JOINT * j
-    return -row[o + J_CSPR] * (q - row[o + J_QREST]) - row[o + J_DSPR] * qd
+    return float(-row[o + J_CSPR] * (q - row[o + J_QREST]) - row[o + J_DSPR] * qd)
 
 
 @njit(cache=True)

@@ -186,7 +186,7 @@ def _rk4(w: np.ndarray, t: float, h: float) -> None:
 
 
 @njit(cache=True)
-def _basis(h: float, s: float) -> tuple:
+def _basis(h: float, s: float) -> tuple[float, ...]:
     """Quintic Hermite weights at fraction s of a step of length h: the value's weights on
     (y0, ẏ0, ÿ0, y1, ẏ1, ÿ1), then the derivative's."""
     s2 = s * s
@@ -211,13 +211,23 @@ def _basis(h: float, s: float) -> tuple:
 
 @njit(cache=True)
 def _mix(
-    b: tuple, o: int, y0: float, d0: float, a0: float, y1: float, d1: float, a1: float
+    b: tuple[float, ...], o: int, y0: float, d0: float, a0: float, y1: float, d1: float, a1: float
 ) -> float:
     return b[o] * y0 + b[o + 1] * d0 + b[o + 2] * a0 + b[o + 3] * y1 + b[o + 4] * d1 + b[o + 5] * a1
 
 
 @njit(cache=True)
-def _interpolate(w, i, nb, h, s, th, om, cs, sn) -> None:
+def _interpolate(
+    w: np.ndarray,
+    i: int,
+    nb: int,
+    h: float,
+    s: float,
+    th: np.ndarray,
+    om: np.ndarray,
+    cs: np.ndarray,
+    sn: np.ndarray,
+) -> None:
     """State of lane i at fraction s of the step: θ, ω, cos θ, sin θ from their quintic
     Hermite interpolants (the cosines and sines with derivatives −s ω, −c ω² − s θ̈ and
     c ω, −s ω² + c θ̈, so they stay the integrated ones at the step's ends)."""
@@ -245,7 +255,9 @@ def _interpolate(w, i, nb, h, s, th, om, cs, sn) -> None:
 
 
 @njit(cache=True)
-def _face(w, i, nb, cs, sn, om) -> tuple[float, float]:
+def _face(
+    w: np.ndarray, i: int, nb: int, cs: np.ndarray, sn: np.ndarray, om: np.ndarray
+) -> tuple[float, float]:
     """Face y − y_ball and face speed of lane i for the given state."""
     y = -w[at(L_YBALL, i)]
     vy = 0.0
@@ -261,17 +273,44 @@ def _face(w, i, nb, cs, sn, om) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _event(kind, q_lim, w, i, j, nb, h, s, th, om, cs, sn) -> float:
+def _event(
+    kind: int,
+    q_lim: float,
+    w: np.ndarray,
+    i: int,
+    j: int,
+    nb: int,
+    h: float,
+    s: float,
+    th: np.ndarray,
+    om: np.ndarray,
+    cs: np.ndarray,
+    sn: np.ndarray,
+) -> float:
     """Event function at fraction s: face y − y_ball (kind 0) or the penetration of joint j
     into its stop at q_lim."""
     _interpolate(w, i, nb, h, s, th, om, cs, sn)
     if kind == 0:
         return _face(w, i, nb, cs, sn, om)[0]
-    return q_lim - (th[j] - th[j - 1])
+    return float(q_lim - (th[j] - th[j - 1]))
 
 
 @njit(cache=True)
-def _root(kind, q_lim, w, i, j, nb, h, g0, g1, th, om, cs, sn) -> float:
+def _root(
+    kind: int,
+    q_lim: float,
+    w: np.ndarray,
+    i: int,
+    j: int,
+    nb: int,
+    h: float,
+    g0: float,
+    g1: float,
+    th: np.ndarray,
+    om: np.ndarray,
+    cs: np.ndarray,
+    sn: np.ndarray,
+) -> float:
     """Fraction s in [0, 1] of the step where the event function crosses zero (Illinois)."""
     a, b = 0.0, 1.0
     fa, fb = g0, g1
@@ -296,7 +335,7 @@ def _root(kind, q_lim, w, i, j, nb, h, g0, g1, th, om, cs, sn) -> float:
 
 
 @njit(cache=True)
-def _start(w, i, row) -> None:
+def _start(w: np.ndarray, i: int, row: np.ndarray) -> None:
     """Lane i at rest at the swing's starting angles."""
     acc = 0.0
     for k in range(int(row[G_NB])):
@@ -307,7 +346,17 @@ def _start(w, i, row) -> None:
 
 
 @njit(cache=True)
-def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samples):
+def _chunk(
+    rows: np.ndarray,
+    first: int,
+    count: int,
+    h: float,
+    t_samples: np.ndarray,
+    t_post: float,
+    summary: np.ndarray,
+    impact_state: np.ndarray,
+    samples: np.ndarray,
+) -> None:
     """Swings ``first`` … ``first + count − 1`` (count ≤ LANES) in one lane block.
 
     Lanes past ``count`` hold copies of the last swing, so that every lane computes finite
@@ -468,13 +517,26 @@ def _chunk(rows, first, count, h, t_samples, t_post, summary, impact_state, samp
 
 
 @njit(cache=True)
-def _goes_on(t_max, t, t_impact, t_post, t_last_sample) -> bool:
+def _goes_on(t_max: float, t: float, t_impact: float, t_post: float, t_last_sample: float) -> bool:
     """Whether a swing takes another step from t."""
     return t < t_max - 1e-12 and (t < t_impact + t_post or t < t_last_sample)
 
 
 @njit(cache=True)
-def _finish(summary, r, t, steps, h, best_v, best_t, v_before, v_after, t_impact, loaded, released):
+def _finish(
+    summary: np.ndarray,
+    r: int,
+    t: float,
+    steps: int,
+    h: float,
+    best_v: float,
+    best_t: float,
+    v_before: float,
+    v_after: float,
+    t_impact: float,
+    loaded: bool,
+    released: bool,
+) -> None:
     """Summary of swing r, ended at t: end time, steps, peak speed, default release time."""
     summary[r, S_T_END] = t
     summary[r, S_STEPS] = steps
@@ -492,7 +554,15 @@ def _finish(summary, r, t, steps, h, best_v, best_t, v_before, v_after, t_impact
 
 
 @njit(parallel=True, cache=True)
-def _batch(rows, h, t_samples, t_post, summary, impact_state, samples):
+def _batch(
+    rows: np.ndarray,
+    h: float,
+    t_samples: np.ndarray,
+    t_post: float,
+    summary: np.ndarray,
+    impact_state: np.ndarray,
+    samples: np.ndarray,
+) -> None:
     n = rows.shape[0]
     for c in prange((n + LANES - 1) // LANES):
         first = c * LANES
