@@ -135,7 +135,8 @@ def _as_points(
 
 def plane_angle(v: np.ndarray) -> np.ndarray:
     """Angle θ of (y, z) vectors (the last axis) in the convention direction = (sin θ, -cos θ)."""
-    return np.arctan2(v[..., 0], -v[..., 1])
+    theta: np.ndarray = np.arctan2(v[..., 0], -v[..., 1])
+    return theta
 
 
 @dataclass(frozen=True, eq=False)
@@ -195,12 +196,11 @@ class Recording:
         """A copy with independent Gaussian noise of ``sigma_m`` (m) on every coordinate."""
         rng = np.random.default_rng(seed)
 
-        def noisy(a: np.ndarray | None) -> np.ndarray | None:
-            return None if a is None else a + rng.normal(0.0, sigma_m, a.shape)
+        def noisy(a: np.ndarray) -> np.ndarray:
+            return a + rng.normal(0.0, sigma_m, a.shape)
 
-        return replace(
-            self, wrist=noisy(self.wrist), club=noisy(self.club), shoulder=noisy(self.shoulder)
-        )
+        shoulder = None if self.shoulder is None else noisy(self.shoulder)
+        return replace(self, wrist=noisy(self.wrist), club=noisy(self.club), shoulder=shoulder)
 
     def arm_club_angles(self) -> tuple[np.ndarray, np.ndarray]:
         """Absolute arm and club angles (rad), unwrapped, for the arm-club models.
@@ -250,7 +250,8 @@ class Recording:
                     ) from None
         col = {name: values[:, header.index(name)] for name in columns}
         _check_finite(values, tuple(header))
-        return cls(t=col["t"], **_pairs(col))
+        wrist, club, shoulder = _pairs(col)
+        return cls(t=col["t"], wrist=wrist, club=club, shoulder=shoulder)
 
     def to_csv(self) -> str:
         """CSV with shortest round-trip (repr) floats: reading it back is exact."""
@@ -262,7 +263,7 @@ class Recording:
     # -- JSON -----------------------------------------------------------------------------
 
     @classmethod
-    def from_json(cls, obj: dict | str) -> Recording:
+    def from_json(cls, obj: dict[str, Any] | str) -> Recording:
         """Read the 2-D form (CSV column names as keys, ``phi``/``plane_residual_mm``
         optional) or the 3-D form ``{"t", "markers": {"wrist", "club", "shoulder"?},
         "hub"?}`` in lab metres (x toward the target, z up), whose plane is fitted."""
@@ -283,15 +284,18 @@ class Recording:
             value = obj.get(name)
             if value is not None and not _is_number(value):
                 raise RecordingError(f"{value!r} is not a number", field=name)
+        wrist, club, shoulder = _pairs(col)
         return cls(
             t=t,
-            **_pairs(col),
+            wrist=wrist,
+            club=club,
+            shoulder=shoulder,
             phi=obj.get("phi"),
             plane_residual_mm=obj.get("plane_residual_mm"),
         )
 
     @classmethod
-    def _from_json_3d(cls, obj: dict) -> Recording:
+    def _from_json_3d(cls, obj: dict[str, Any]) -> Recording:
         unknown = sorted(set(obj) - {"t", "markers", "hub"})
         if unknown:
             raise RecordingError(f"unknown keys {unknown}", field=", ".join(unknown))
@@ -310,7 +314,7 @@ class Recording:
             obj["t"], markers["wrist"], markers["club"], markers.get("shoulder"), obj.get("hub")
         )
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         """The 2-D form: column names -> lists of floats, plus ``phi`` and
         ``plane_residual_mm`` when a 3-D fit set them."""
         out: dict[str, Any] = {name: v.tolist() for name, v in self._columns().items()}
@@ -400,14 +404,13 @@ class Recording:
         )
 
 
-def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
-    """(n, 2) wrist, club and shoulder arrays from their _y and _z columns."""
-    pair = {
-        name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
-        for name in ("wrist", "club", "shoulder")
-        if f"{name}_y" in col
-    }
-    return {"shoulder": None} | pair
+def _pairs(col: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(n, 2) wrist, club and (or None) shoulder arrays from their _y and _z columns."""
+
+    def pair(name: str) -> np.ndarray:
+        return np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
+
+    return pair("wrist"), pair("club"), pair("shoulder") if "shoulder_y" in col else None
 
 
 def _circle_centre(p: np.ndarray) -> np.ndarray:
