@@ -106,6 +106,15 @@ class Model:
     limits: dict[str, str] = field(default_factory=dict)
     release_joint: int = 1
 
+    def value(self, params: Mapping[str, float], name: str) -> float:
+        """``params[name]``, or the parameter's default; a required one missing is an error."""
+        if name in params:
+            return float(params[name])
+        default = self.parameters[name].default
+        if default is None:
+            raise ParameterError(f"parameter {name!r} of model {self.name!r} is required")
+        return default
+
     def table(self, params: Mapping[str, ArrayLike], n: int | None = None) -> dict[str, np.ndarray]:
         """Validated parameter table: every name as a float array of one common length."""
         unknown = sorted(set(params) - set(self.parameters))
@@ -175,7 +184,12 @@ class Model:
         return rows
 
 
-def _body(rows: np.ndarray, k: int, m: ArrayLike, inertia: ArrayLike, c: tuple, nxt: tuple) -> None:
+Offset = tuple[ArrayLike, ArrayLike]
+
+
+def _body(
+    rows: np.ndarray, k: int, m: ArrayLike, inertia: ArrayLike, c: Offset, nxt: Offset
+) -> None:
     o = BODY * k
     rows[:, o + B_M] = m
     rows[:, o + B_I] = inertia
@@ -204,7 +218,7 @@ def _joint(rows: np.ndarray, j: int, **slots: ArrayLike) -> None:
         rows[:, J_BASE + JOINT * j + names[key]] = value
 
 
-def _face(rows: np.ndarray, face: tuple) -> None:
+def _face(rows: np.ndarray, face: Offset) -> None:
     rows[:, G_FY], rows[:, G_FZ] = face
 
 

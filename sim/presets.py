@@ -6,6 +6,9 @@ Golfer vectors are read as NOTES.md corrects them (thin spaces restored, Wolsten
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
 from sim.models import ParameterError
 
 TABLE_1 = {
@@ -237,6 +240,10 @@ def standard_man(
     return params
 
 
+def _golfer(golfer: str) -> tuple[str, dict[str, float]]:
+    return "shoulder-arm-club", shoulder_arm_club(golfer)
+
+
 def _lampsas() -> tuple[str, dict[str, float]]:
     return "arm-club", {**TABLE_1, **LAMPSAS_TORQUES}
 
@@ -245,13 +252,14 @@ def _lampsas_2b() -> tuple[str, dict[str, float]]:
     return "arm-club", {**TABLE_1, **SECTION_2B_TORQUES}
 
 
-PRESETS = {
+#: Name -> (description, the function that makes its model and parameters).
+PRESETS: dict[str, tuple[str, Callable[[], tuple[str, dict[str, float]]]]] = {
     "lampsas": ("Table 1 arm-club with Lampsas's torque polynomials", _lampsas),
     "lampsas-2b": ("Table 1 arm-club with the section 2(b) optimum laws", _lampsas_2b),
     **{
         g: (
             f"{GOLFER_NAMES[g]}: shoulder-arm-club, best-fit vector (section 3)",
-            lambda g=g: ("shoulder-arm-club", shoulder_arm_club(g)),
+            functools.partial(_golfer, g),
         )
         for g in VECTORS
     },

@@ -58,12 +58,12 @@ class Phase1:
     def t_release_ramp(self, B: float) -> float:
         """t³ = (4 I_e/(m_c r l B sin γ))(I_c + m_c r l cos γ), s."""
         mrl = self.m_c * self.r * self.l
-        return (
+        return math.cbrt(
             4.0
             * self.I_e
             / (mrl * B * math.sin(self.gamma))
             * (self.I_c + mrl * math.cos(self.gamma))
-        ) ** (1.0 / 3.0)
+        )
 
 
 def phase1(

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+
 from sim.models import ArrayLike, ParameterError, get_model
 
 #: Power of L for each unit used by the models' parameters (mass L³, length L, time √L).
@@ -41,7 +43,7 @@ def exponent(model: str, name: str) -> float:
     return UNIT_EXPONENT[spec.unit]
 
 
-def scale(model: str, params: Mapping[str, ArrayLike], L: float) -> dict[str, ArrayLike]:
+def scale(model: str, params: Mapping[str, ArrayLike], L: float) -> dict[str, np.ndarray]:
     """Parameters of the golfer scaled by the length factor ``L`` (section 4).
 
     Parameters left at their defaults are scaled too, so that the similarity is exact.

@@ -67,7 +67,8 @@ class BatchResult:
     @property
     def ok(self) -> np.ndarray:
         """True where the swing reached the ball."""
-        return self.status == STATUS_OK
+        ok: np.ndarray = self.status == STATUS_OK
+        return ok
 
     @property
     def n_simulations(self) -> int:
@@ -104,10 +105,18 @@ def _joint(model: Model, name: str) -> int | None:
     return model.joints.index(name) if name in model.joints else None
 
 
+def _needed_joint(model: Model, name: str) -> int:
+    """The joint every model has (the arm's, the wrist)."""
+    j = _joint(model, name)
+    if j is None:
+        raise ValueError(f"model {model.name!r} has no {name!r} joint")
+    return j
+
+
 def _position_columns(model: Model) -> dict[str, tuple[int, int]]:
     """Observation columns of each named point; a chain without shoulders has its hub there."""
-    arm = _joint(model, "arm")
-    wrist = _joint(model, "wrist")
+    arm = _needed_joint(model, "arm")
+    wrist = _needed_joint(model, "wrist")
     shaft = _joint(model, "shaft")
     return {
         "shoulder": (O_JOINT_Y + arm, O_JOINT_Z + arm),
@@ -131,7 +140,7 @@ def history(
         out[f"{name}_y"] = obs[:, y]
         out[f"{name}_z"] = obs[:, z]
     out["head_speed"] = obs[:, O_FACE_SPEED]
-    wrist = _joint(model, "wrist")
+    wrist = _needed_joint(model, "wrist")
     out["wrist_speed"] = obs[:, O_JOINT_SPEED + wrist]
     zero = np.zeros(len(t))
     for key, joint in (("s", "shoulders"), ("a", "arm"), ("w", "wrist")):
@@ -140,7 +149,7 @@ def history(
     for key, joint in (("a", "arm"), ("w", "wrist")):
         j = _joint(model, joint)
         has_stop = j is not None and np.isfinite(row[J_BASE + JOINT * j + J_QLIM])
-        out[f"tau_stop_{key}"] = obs[:, O_STOP + j] if has_stop else zero
+        out[f"tau_stop_{key}"] = obs[:, O_STOP + j] if j is not None and has_stop else zero
     shaft = _joint(model, "shaft")
     if shaft is not None:
         out["tau_shaft"] = obs[:, O_SPRING + shaft]
@@ -239,7 +248,7 @@ def sample_times(t_end: float, sample: float) -> np.ndarray:
 
 def simulate(
     model: str | Model,
-    params: Mapping[str, float],
+    params: Mapping[str, ArrayLike],
     sample: float | None = None,
     t_post: float = 0.0,
     h: float = STEP,

@@ -51,9 +51,10 @@ class Space:
 
     def vector(self, params: Mapping[str, float]) -> np.ndarray:
         """The free values of ``params``, clipped into the bounds."""
-        return np.clip(
+        x: np.ndarray = np.clip(
             np.array([params[n] for n in self.names], dtype=float), self.lower, self.upper
         )
+        return x
 
     def subspace(self, names: Sequence[str]) -> Space:
         idx = [self.names.index(n) for n in names]
