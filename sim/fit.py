@@ -225,7 +225,7 @@ class _Problem:
         return out
 
     def fun(self, x: np.ndarray) -> np.ndarray:
-        r = self.res(self.full.names, self.embed(x[None, :]))[0]
+        r: np.ndarray = self.res(self.full.names, self.embed(x[None, :]))[0]
         cost = 0.5 * float(r @ r)
         if cost < self.best_cost:
             self.best_cost, self.best_x = cost, x.copy()
@@ -253,7 +253,8 @@ def jacobian(
         X[2 * c + 1, i] = max(x[i] - h[c], space.lower[i])
     r = res(names, X)
     dx = X[0::2, idx].diagonal() - X[1::2, idx].diagonal()
-    return ((r[0::2] - r[1::2]) / dx[:, None]).T
+    J: np.ndarray = ((r[0::2] - r[1::2]) / dx[:, None]).T
+    return J
 
 
 def _least_squares(problem: _Problem, x0: np.ndarray, max_nfev: int) -> tuple[np.ndarray, float]:
@@ -276,6 +277,8 @@ def _least_squares(problem: _Problem, x0: np.ndarray, max_nfev: int) -> tuple[np
     except BudgetExpired:
         if problem.best_x is None:
             raise
+    if problem.best_x is None:  # least_squares returns only after evaluating the residuals
+        raise BudgetExpired
     return problem.best_x, problem.best_cost
 
 
@@ -310,18 +313,19 @@ def first_frame_geometry(
     if "shoulders" not in model.bodies:
         arm, clubangle = recording.arm_club_angles()
         return {"theta_a0": float(arm[0]), "theta_w0": float(clubangle[0] - arm[0])}
-    th_s = params.get("theta_s0", model.parameters["theta_s0"].default)
+    th_s = model.value(params, "theta_s0")
+    shoulder: np.ndarray
     if recording.shoulder is not None:
         shoulder = recording.shoulder[0]
     else:
         shoulder = params["y1"] * np.array([math.cos(th_s), math.sin(th_s)])
     arm_v, club_v = wrist - shoulder, club - wrist
-    arm = float(plane_angle(arm_v))
+    arm_angle = float(plane_angle(arm_v))
     return {
         "z2": -float(np.hypot(*arm_v)),
         "z5": -float(np.hypot(*club_v)),
-        "theta_arm0": float(_wrap(np.array(arm - th_s))),
-        "theta_grip0": float(_wrap(np.array(float(plane_angle(club_v)) - arm))),
+        "theta_arm0": float(_wrap(np.array(arm_angle - th_s))),
+        "theta_grip0": float(_wrap(np.array(float(plane_angle(club_v)) - arm_angle))),
     }
 
 

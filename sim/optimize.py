@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from scipy.optimize import differential_evolution
+from scipy.optimize import Bounds, differential_evolution
 
 from sim.models import ParameterError, get_model
 from sim.progress import CancelCheck, ProgressCallback, Tracker
@@ -120,6 +120,10 @@ class SpeedCost:
         self.best_u: np.ndarray | None = None
         self.best_cost = math.inf
 
+    def best_point(self, fallback: np.ndarray) -> np.ndarray:
+        """The best trial so far, or ``fallback`` before the first."""
+        return fallback if self.best_u is None else self.best_u
+
     def params(self, U: np.ndarray) -> np.ndarray:
         X = np.array(U, dtype=float)
         X[:, self.log] = 10.0 ** X[:, self.log]
@@ -207,8 +211,10 @@ def optimize(
 
             ev.fraction, ev.message = 0.5, "evolving the timing set"
             differential_evolution(
-                lambda V: cost(V.T),
-                list(zip(lo, hi)),
+                # vectorized=True hands over the population (n, S) and takes S costs back; the
+                # stubs type only the one-trial form of the objective.
+                lambda V: cost(V.T),  # type: ignore[arg-type,misc]
+                Bounds(lo, hi),
                 popsize=POPSIZE,
                 maxiter=MAX_GENERATIONS,
                 tol=1e-6,
@@ -217,15 +223,15 @@ def optimize(
                 vectorized=True,
                 updating="deferred",
                 init="sobol",
-                x0=cost.best_u,
+                x0=cost.best_point(u0),
                 callback=on_generation,
             )
             ev.fraction, ev.message = 0.9, "polishing"
-            _compass(cost, cost.best_u, lo, hi, tracker)
+            _compass(cost, cost.best_point(u0), lo, hi, tracker)
     except BudgetExpired:
         stopped = True
     # A budget spent before the first batch leaves the given swing as the best known.
-    best_u = u0 if cost.best_u is None else cost.best_u
+    best_u = cost.best_point(u0)
     best = dict(held)
     best.update(zip(names, (float(v) for v in cost.params(best_u[None, :])[0])))
     swing = simulate(m, best, sample=HISTORY_SAMPLE)
@@ -287,7 +293,10 @@ def _pair_grid(
 ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Trials (rows) on the grid of the pair of axes; ``spans`` their values (default: bounds)."""
     if spans is None:
-        spans = tuple(np.linspace(lo[i], hi[i], n) for i, n in zip(pair, shape))
+        spans = (
+            np.linspace(lo[pair[0]], hi[pair[0]], shape[0]),
+            np.linspace(lo[pair[1]], hi[pair[1]], shape[1]),
+        )
     g1, g2 = np.meshgrid(*spans, indexing="ij")
     U = np.repeat(u0[None, :], g1.size, axis=0)
     U[:, pair[0]], U[:, pair[1]] = g1.ravel(), g2.ravel()

@@ -9,6 +9,7 @@ for the energy-balance check.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -42,9 +43,22 @@ class ReferenceSwing:
     evaluations: int
 
 
+class _BallLine:
+    """Terminal event of ``solve_ivp``: the face centre crossing the ball line forward."""
+
+    terminal = True
+    direction = 1.0
+
+    def __init__(self, row: np.ndarray, nb: int) -> None:
+        self.row, self.nb = row, nb
+
+    def __call__(self, t: float, y: np.ndarray) -> float:
+        return float(face_point(self.row, y[: self.nb])[0] - self.row[G_YBALL])
+
+
 def reference_swing(
     row: np.ndarray,
-    method: str = "DOP853",
+    method: Literal["RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA"] = "DOP853",
     rtol: float = 1e-10,
     atol: float = 1e-12,
     t_end: float | None = None,
@@ -63,11 +77,7 @@ def reference_swing(
         p_drive, p_loss = powers(row, t, th, om)
         return np.concatenate([om, alpha[:nb], [p_drive, p_loss]])
 
-    def ball(t: float, y: np.ndarray) -> float:
-        return face_point(row, y[:nb])[0] - row[G_YBALL]
-
-    ball.terminal = True
-    ball.direction = 1.0
+    ball = _BallLine(row, nb)
 
     th0 = np.cumsum(row[G_Q0 : G_Q0 + nb])
     y0 = np.concatenate([th0, np.zeros(nb), [0.0, 0.0]])
@@ -82,7 +92,8 @@ def reference_swing(
         events=None if t_end is not None else ball,
         dense_output=False,
     )
-    if t_end is None and len(sol.t_events[0]):
+    # solve_ivp gives event lists exactly when it was given events (here: t_end is None).
+    if sol.t_events is not None and sol.y_events is not None and len(sol.t_events[0]):
         t_imp = float(sol.t_events[0][0])
         y_imp = sol.y_events[0][0]
     else:

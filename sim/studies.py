@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from typing import Any, Literal
 
 from sim.models import ParameterError, get_model
-from sim.optimize import optimize
+from sim.optimize import OptimizeResult, optimize
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.scaling import scale
 from sim.simulate import simulate
@@ -96,7 +96,7 @@ def _near_optimal(
     lo: float,
     hi: float,
     bound: float | None = None,
-):
+) -> OptimizeResult:
     """The paper's search, the shoulders held at impact to ``bound`` (the golfer's own swing's
     angle, so that every variant of him finishes his swing in the same place).  It gets what
     is left of the study's budget; a search cut short by it is no row of the study."""
@@ -118,7 +118,8 @@ def _factoring(
     spec = get_model(model).parameters
     torque = [k for k in params if spec[k].unit in TORQUE_UNITS]
     bound = _shoulder_at_impact(model, params)
-    rows, base = [], None
+    rows: list[dict[str, Any]] = []
+    base: dict[str, Any] | None = None
     for i, f in enumerate(FACTORS):
         if tracker.expired:
             break
