@@ -12,6 +12,7 @@ from sqlalchemy.exc import OperationalError
 from app.api.routes import coaches, golfers, health, jobs, swings
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
+from sim.version import __version__
 
 API_PREFIX = "/api/v1"
 log = logging.getLogger(__name__)
@@ -30,7 +31,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(
         title="downswing",
-        version="0.1.0",
+        version=__version__,
         description="Golf-swing coaching on R. S. Sharp's *On the mechanics of the golf swing*: "
         "upload swings, fit the golfer's torques, find his near-optimal swing.",
         lifespan=lifespan,
