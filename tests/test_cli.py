@@ -2,14 +2,16 @@
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from sim.cli import app
+from sim.cli import COMMANDS, app
 
 runner = CliRunner()
 
@@ -145,3 +147,58 @@ def test_a_swing_that_never_reaches_the_ball_says_so_in_one_wording() -> None:
         result = runner.invoke(app, [command, *short])
         assert result.exit_code == 2, command
         assert "the club head never reaches the ball" in result.stderr, command
+
+
+def test_version_is_the_package_version() -> None:
+    from importlib.metadata import version
+
+    result = runner.invoke(app, ["--version"])
+    assert result.exit_code == 0
+    assert result.stdout.strip() == f"downswing {version('downswing')}"
+
+
+@pytest.mark.parametrize("command", [[], *([c.__name__] for c in COMMANDS)])
+def test_help_shows_flags_as_flags_and_values_by_their_form(command: list[str]) -> None:
+    """No <bool> after a flag, no <list[str]> after a repeatable option."""
+    result = runner.invoke(app, [*command, "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    assert "<bool>" not in result.stdout and "list[" not in result.stdout
+    if re.search(r"│\s+--set\b", result.stdout):  # an option row, not a mention
+        assert re.search(r"--set\s+NAME=VALUE", result.stdout)
+
+
+def test_unknown_parameter_gets_a_suggestion_not_the_whole_list() -> None:
+    result = runner.invoke(app, ["simulate", "--preset", "gmh", "--set", "tau_amx2=3"])
+    assert result.exit_code == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert "unknown parameter 'tau_amx2'" in line and "did you mean tau_amx" in line
+    assert "theta_griplim" not in line  # the 42 names are not listed
+    listed = run_json("parameters", "shoulder-arm-club")["parameters"]
+    assert len(listed) == 42 and listed["tau_amx"]["unit"] == "N m"
+
+
+def test_parameters_of_a_preset_show_its_values() -> None:
+    out = run_json("parameters", "lampsas-2b")
+    assert out["model"] == "arm-club" and out["parameters"]["tau_a1"]["value"] == 16236.0
+    bad = runner.invoke(app, ["parameters", "tiger"])
+    assert bad.exit_code == 2 and "neither a model" in bad.stderr
+
+
+def test_synth_json_is_the_same_recording_as_its_csv(tmp_path: Path) -> None:
+    from sim.recording import Recording
+
+    args = ["synth", "--preset", "gmh", "--noise-mm", "2", "--seed", "4"]
+    csv = runner.invoke(app, args).stdout
+    as_json = Recording.from_json(run_json(*args))
+    as_csv = Recording.from_csv(csv)
+    assert as_json.n == as_csv.n > 20
+    np.testing.assert_array_equal(as_json.club, as_csv.club)
+
+
+def test_a_fit_result_given_as_a_recording_is_one_line(tmp_path: Path) -> None:
+    result_file = tmp_path / "fit.json"
+    result_file.write_text(json.dumps({"model": "shoulder-arm-club", "parameters": {}, "cost": 1}))
+    result = runner.invoke(app, ["fit", str(result_file)])
+    assert result.exit_code == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert "is a fit or search result, not a recording" in line

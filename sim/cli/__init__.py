@@ -8,11 +8,15 @@ registered below (the service adds ``serve``, ``db`` and ``coach`` to the same a
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
 
-from sim.cli import identify, improve, release, swings
+from sim.cli import catalogue, identify, improve, release, swings
+from sim.cli.common import Typer
+from sim.version import __version__
 
-app = typer.Typer(
+app = Typer(
     no_args_is_help=True,
     add_completion=False,
     help="downswing: the mechanics of the golf swing (R. S. Sharp) for coaches and scientists.",
@@ -26,9 +30,32 @@ COMMANDS = (
     identify.fit,
     improve.optimize,
     improve.study,
+    catalogue.parameters,
 )
 for command in COMMANDS:
     app.command()(command)
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"downswing {__version__}")
+        raise typer.Exit
+
+
+@app.callback()
+def root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            metavar="",
+            is_eager=True,
+            callback=_print_version,
+            help="print the version and exit",
+        ),
+    ] = False,
+) -> None:
+    """downswing: the mechanics of the golf swing (R. S. Sharp) for coaches and scientists."""
 
 
 def main() -> None:

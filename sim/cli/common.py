@@ -8,9 +8,11 @@ line imports none of them: each command loads what it uses when it runs.
 from __future__ import annotations
 
 import contextlib
+import difflib
 import functools
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
@@ -18,6 +20,8 @@ from typing import TYPE_CHECKING, Annotated, Any, NoReturn, ParamSpec, TypeVar
 
 import numpy as np
 import typer
+from typer.core import TyperCommand, TyperGroup, TyperOption
+from typer.models import CommandFunctionType
 
 import sim
 
@@ -44,6 +48,10 @@ def input_errors(command: Callable[P, R]) -> Callable[P, R]:
             return command(*args, **kwargs)
         except (sim.ParameterError, sim.RecordingError) as exc:
             fail(str(exc))
+        except BrokenPipeError:
+            # The reader went away (``| head``): nothing more to say, and nowhere to say it.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            raise typer.Exit(1) from None
         except OSError as exc:
             fail(f"{exc.filename or ''}: {exc.strerror or exc}")
 
@@ -81,12 +89,15 @@ def number(option: str, name: str, text: str) -> float:
 
 
 def check_names(option: str, names: Iterable[str], model: str) -> None:
-    """Every name a parameter of ``model``."""
+    """Every name a parameter of ``model``; an unknown one is named with the likeliest fix."""
     known = sim.get_model(model).parameters
     for name in names:
         if name not in known:
+            close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+            hint = f"did you mean {' or '.join(close)}? " if close else ""
             raise sim.ParameterError(
-                f"unknown parameter {name!r} for model {model!r} (known: {', '.join(sorted(known))})"
+                f"{option}: unknown parameter {name!r} for model {model!r} "
+                f"({hint}`downswing parameters {model}` lists them)"
             )
 
 
@@ -127,11 +138,21 @@ def golfer(
 
 
 def read_recording(path: Path) -> Recording:
-    """A recording file: JSON by its suffix, CSV otherwise."""
+    """A recording file: JSON (by its suffix or its first character), CSV otherwise.  A fit's
+    or a search's own JSON output is refused in one line, not read as a recording."""
     text = path.read_text()
-    if path.suffix.lower() == ".json":
-        return sim.Recording.from_json(text)
-    return sim.Recording.from_csv(text)
+    if path.suffix.lower() != ".json" and not text.lstrip().startswith("{"):
+        return sim.Recording.from_csv(text)
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise sim.RecordingError(f"{path}: invalid JSON: {exc}") from None
+    if isinstance(obj, dict) and {"model", "parameters"} <= obj.keys():
+        raise sim.RecordingError(
+            f"{path} is a fit or search result, not a recording "
+            f"(`downswing optimize --from {path}` works on a fit)"
+        )
+    return sim.Recording.from_json(obj)
 
 
 @contextlib.contextmanager
@@ -183,3 +204,38 @@ TimeBudget = Annotated[
     float | None,
     typer.Option("--time-budget", metavar="SECONDS", help="stop with the best so far after this"),
 ]
+
+
+def _flag(option: TyperOption | None) -> TyperOption | None:
+    """``--help`` is a flag: it takes no value, so its help shows none (Typer shows <bool>)."""
+    if option is not None:
+        option.metavar = ""
+    return option
+
+
+class Command(TyperCommand):
+    """A command whose help is honest about ``--help``."""
+
+    def get_help_option(self, ctx: Any) -> TyperOption | None:
+        return _flag(super().get_help_option(ctx))
+
+
+class Group(TyperGroup):
+    """A group of commands whose help is honest about ``--help``."""
+
+    def get_help_option(self, ctx: Any) -> TyperOption | None:
+        return _flag(super().get_help_option(ctx))
+
+
+class Typer(typer.Typer):
+    """typer.Typer with :class:`Group` and :class:`Command` as the default classes, so that
+    every command added to it (the service's too) shows flags as flags."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("cls", Group)
+        super().__init__(**kwargs)
+
+    def command(
+        self, name: str | None = None, *, cls: type[TyperCommand] | None = None, **kwargs: Any
+    ) -> Callable[[CommandFunctionType], CommandFunctionType]:
+        return super().command(name, cls=cls or Command, **kwargs)

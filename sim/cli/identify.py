@@ -34,11 +34,16 @@ def synth(
     shoulder: Annotated[
         bool, typer.Option("--shoulder", metavar="", help="include the shoulder columns")
     ] = False,
+    as_json: Annotated[
+        bool,
+        typer.Option("--json", metavar="", help="the recording's JSON form instead of CSV"),
+    ] = False,
 ) -> None:
-    """A synthetic recording (CSV on stdout): the preset's swing every 10 ms up to the ball."""
+    """A synthetic recording on stdout (CSV, or JSON): the preset's swing every 10 ms up to the
+    ball."""
     model, params = setup(preset_name, sets or [])
     recording = sim.synthesize(model, params, noise_mm=noise_mm, seed=seed, shoulder=shoulder)
-    typer.echo(recording.to_csv(), nl=False)
+    emit(recording.to_json(), as_json, lambda: typer.echo(recording.to_csv(), nl=False))
 
 
 @input_errors
