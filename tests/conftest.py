@@ -37,6 +37,19 @@ def require_service(name: str, available: bool, reason: str = "") -> None:
     pytest.skip(message)
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Markers by place: tests/browser/ drive a browser, tests/service/ run real services and
+    worker processes; both are slow.  (``-m "not slow"`` is the quick loop.)"""
+    for item in items:
+        place = item.path.relative_to(ROOT / "tests").parts[0]
+        if place == "browser":
+            item.add_marker(pytest.mark.browser)
+            item.add_marker(pytest.mark.slow)
+        elif place == "service":
+            item.add_marker(pytest.mark.services)
+            item.add_marker(pytest.mark.slow)
+
+
 # -- PostgreSQL and Redis ------------------------------------------------------------------------
 @pytest.fixture(scope="session")
 def postgres_url() -> Iterator[str]:

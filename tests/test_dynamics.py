@@ -32,6 +32,7 @@ def _kinetic_and_height(row: np.ndarray, th: np.ndarray, om: np.ndarray) -> tupl
     return ke, pe
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_energy_balance_on_swings_that_hit_the_stops(name: str) -> None:
     """Work of the driving torques − losses = ΔKE + ΔPE, relative error < 1e-6.
@@ -68,6 +69,7 @@ def test_batch_impact_speed_matches_tight_reference(name: str) -> None:
     assert b.impact_time[0] == pytest.approx(ref.impact_time, abs=1e-5)
 
 
+@pytest.mark.slow
 def test_random_variations_match_reference() -> None:
     """±15 % on strengths, timing and geometry of G. M. Hunt: every swing within 0.01 m/s."""
     model, params = preset("gmh")

@@ -27,6 +27,8 @@ from sim.simulate import simulate
 from sim.synth import synthesize
 from sim.trials import Evaluator, Space
 
+pytestmark = pytest.mark.slow  # fits and searches: seconds each
+
 NOISE_MM = 3.0
 WELL_DETERMINED = ("tau_smx", "tau_amx", "z2", "z5", "theta_arm0", "theta_grip0")
 

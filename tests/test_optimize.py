@@ -18,6 +18,8 @@ from sim.optimize import optimize
 from sim.presets import PAPER_NEAR_OPTIMAL, preset
 from sim.progress import Cancelled
 
+pytestmark = pytest.mark.slow  # fits and searches: seconds each
+
 PAPER_GAIN = {"bjh": 1.8, "gmh": 6.5, "gw": 3.3}
 
 

@@ -12,6 +12,8 @@ from sim.presets import preset
 from sim.progress import Cancelled
 from sim.studies import run_study
 
+pytestmark = pytest.mark.slow  # each study runs several searches
+
 
 def test_factoring_follows_sqrt_law():
     """Speed ∝ √f within 3 % and duration ∝ 1/√f within 5 % over 0.6–1.4: the law is exact
