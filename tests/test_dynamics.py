@@ -3,7 +3,23 @@
 import numpy as np
 import pytest
 
-from sim.chain import B_CY, B_CZ, B_I, B_LY, B_LZ, B_M, BODY, G_GE, G_NB
+from sim.chain import (
+    B_CY,
+    B_CZ,
+    B_I,
+    B_LY,
+    B_LZ,
+    B_M,
+    BODY,
+    G_GE,
+    G_NB,
+    J_BASE,
+    J_CSPR,
+    J_CSTOP,
+    J_QLIM,
+    J_QREST,
+    JOINT,
+)
 from sim.integrate import integrate_batch
 from sim.models import get_model
 from sim.presets import PRESETS, preset
@@ -94,12 +110,34 @@ def test_random_variations_match_reference() -> None:
         assert b.impact_speed[i] == pytest.approx(ref.impact_speed, abs=0.01), i
 
 
-def test_kinematic_energy_matches_mass_matrix_energy() -> None:
-    """½ωᵀMω from the hand-derived mass matrix equals the mass-centre kinetic energy."""
+def _spring_energy(row: np.ndarray, th: np.ndarray) -> float:
+    """½ C p² of every penetrated stop and ½ C_s (q − q_rest)² of every spring, from the row."""
+    out = 0.0
+    prev = 0.0
+    for k in range(int(row[G_NB])):
+        o = J_BASE + JOINT * k
+        q = th[k] - prev
+        penetration = row[o + J_QLIM] - q
+        if penetration > 0.0:
+            out += 0.5 * row[o + J_CSTOP] * penetration**2
+        out += 0.5 * row[o + J_CSPR] * (q - row[o + J_QREST]) ** 2
+        prev = th[k]
+    return out
+
+
+def test_mass_matrix_energies_match_the_kinematics() -> None:
+    """½ωᵀMω from the hand-derived mass matrix equals the mass-centre kinetic energy, and the
+    potential energy equals Σ m g_e z of the mass centres plus the stops' and shaft's springs
+    (rel 1e-12: the same sums in another order).  The gravity part is checked alone too, on the
+    same chain with its springs removed."""
     from sim.chain import C_SIZE, constants, energy
 
     model, params = preset("bjh")
     row = get_model(model).rows(params)[0]
+    no_springs = row.copy()
+    for k in range(int(row[G_NB])):
+        no_springs[J_BASE + JOINT * k + J_CSTOP] = 0.0
+        no_springs[J_BASE + JOINT * k + J_CSPR] = 0.0
     c = np.zeros(C_SIZE)
     constants(row, c)
     rng = np.random.default_rng(3)
@@ -109,6 +147,8 @@ def test_kinematic_energy_matches_mass_matrix_energy() -> None:
         ke, pe = energy(row, c, th, om)
         ke2, pe_grav = _kinetic_and_height(row, th, om)
         assert ke == pytest.approx(ke2, rel=1e-12)
+        assert pe == pytest.approx(pe_grav + _spring_energy(row, th), rel=1e-12)
+        assert energy(no_springs, c, th, om)[1] == pytest.approx(pe_grav, rel=1e-12, abs=1e-12)
 
 
 def test_step_convergence() -> None:

@@ -5,8 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from sim.chain import G_Q0
+from sim.integrate import integrate_batch
 from sim.models import get_model
-from sim.presets import PAPER_IMPACT_SPEED, preset
+from sim.presets import PAPER_IMPACT_SPEED, TABLE_3, TABLE_3_COMMON, preset
 from sim.release import printed_phase1, simulated_release, table1_phase1
 from sim.scaling import scale
 from sim.simulate import STEP, simulate_batch
@@ -136,15 +138,57 @@ def test_golfers_impact_speeds_near_the_papers(golfer: str) -> None:
     assert impact_speed(model, params) == pytest.approx(PAPER_IMPACT_SPEED[golfer], rel=0.04)
 
 
+def shaft_frequency(model: str, params: dict, held: tuple[str, ...]) -> float:
+    """The shaft joint's free vibration in the model itself (Hz): the bodies ``held`` made
+    immovable (inertia 10⁹ kg m²), no gravity, drag, damping or ball, the shaft bent 0.05 rad
+    at t = 0; the frequency from the upward zero crossings of q_shaft over 1.2 s."""
+    still = {
+        **params,
+        **dict.fromkeys(held, 1e9),
+        "D_s": 0.0,
+        "C_d": 0.0,
+        "phi": math.pi / 2,
+        "y_ball": 50.0,
+        "t_max": 1.2,
+    }
+    m = get_model(model)
+    rows = m.rows(still)
+    shaft = m.joints.index("shaft")
+    rows[:, G_Q0 + shaft] = 0.05
+    t = np.arange(0.0, 1.2, 1e-3)
+    _, _, states = integrate_batch(rows, STEP, t)
+    q = states[0, :, shaft] - states[0, :, shaft - 1]
+    up = np.flatnonzero((q[:-1] < 0.0) & (q[1:] >= 0.0))
+    crossings = t[up] - q[up] * (t[up + 1] - t[up]) / (q[up + 1] - q[up])
+    assert len(crossings) >= 4
+    return float(1.0 / np.mean(np.diff(crossings)))
+
+
 def test_shaft_frequency_is_4_3_hz() -> None:
-    """Table 3's shaft joint: √(C_s / (I_c + M_s d²)) / 2π = 4.27 Hz (the paper's 4.3)."""
-    model, params = preset("gmh")
-    d = -(params["z5"] + params["d_face"] - params["z3"])  # shaft joint to head mass centre
-    # With the Table 3 club (z4 − z3 = 0.656 m) rather than the fitted z5 of the vector:
-    d_table = 1.626 - 0.97
-    f = math.sqrt(params["C_s"] / (params["I_c"] + params["M_s"] * d_table**2)) / (2 * math.pi)
-    assert f == pytest.approx(4.27, abs=0.01)
-    assert d > 0
+    """Table 3's club on its shaft joint vibrates at 4.27 Hz in the model (the paper's 4.3, to
+    the 0.05 Hz its rounding allows), and at the closed form √(C_s/(I_c + M_s d²))/2π, d the
+    shaft joint to head mass centre, for Table 3's club and for G. M. Hunt's fitted one (1e-4:
+    zero crossings interpolated between 1 ms samples)."""
+    table3 = {
+        **TABLE_3["gmh"],
+        **TABLE_3_COMMON,
+        "theta_a0": -2.6,
+        "theta_w0": -2.0,
+        "tau_wmx": 0.0,
+        "t_w": 0.0,
+    }
+    f = shaft_frequency("arm-club-flex", table3, ("I_a", "I_g"))
+    assert f == pytest.approx(4.3, abs=0.05)
+    d = table3["z4"] - table3["z3"]
+    closed = math.sqrt(table3["C_s"] / (table3["I_c"] + table3["M_s"] * d**2)) / (2 * math.pi)
+    assert f == pytest.approx(closed, rel=1e-4)
+
+    model, gmh = preset("gmh")
+    fitted = shaft_frequency(model, gmh, ("I_s", "I_a", "I_g"))
+    d = gmh["z3"] - (gmh["z5"] + gmh["d_face"])  # the fitted, shorter club: z's are signed
+    closed = math.sqrt(gmh["C_s"] / (gmh["I_c"] + gmh["M_s"] * d**2)) / (2 * math.pi)
+    assert fitted == pytest.approx(closed, rel=1e-4)
+    assert fitted > f  # a shorter club, a stiffer-feeling shaft
 
 
 def test_lampsas_swing_is_slower_than_the_2b_optimum() -> None:

@@ -108,7 +108,6 @@ def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker)
 
 @pytest.mark.parametrize("study", ["factoring", "sensitivity"])
 def test_study_job_stores_its_table(api, start_worker, study):
-    pytest.importorskip("sim.studies", reason="sim.studies is not written yet")
     start_worker(api.env)
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
