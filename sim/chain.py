@@ -128,8 +128,8 @@ LANE_ROWS = L_Q + MAX_BODIES
 #: p / STOP_RAMP, so the stop torque is continuous in (q, q̇) everywhere: a damper switched on
 #: at full strength the instant the joint touches jumps by D|q̇|, which turns fixed-step errors
 #: and finite-difference Jacobians with respect to the starting angles (0 ± 1 ulp on the
-#: stop) into noise (NOTES.md).  Loaded stops sit 10–60 times deeper than this, so the
-#: damper works as specified wherever it matters.
+#: stop) into noise.  Loaded stops sit 10–60 times deeper than this, so the damper works as
+#: specified wherever it matters (docs/model.md, "Limit stops and the shaft spring").
 STOP_RAMP = 1e-3
 
 

@@ -1,6 +1,6 @@
 """Identification (sections 2(c) and 3(a)): fit a swing model to a recorded swing.
 
-- shoulder-arm-club: the 13 parameters of the golfers' vectors (NOTES.md)
+- shoulder-arm-club: the 13 parameters of the golfers' vectors (docs/model.md, "Best-fit vectors")
   ``[τ_smx, τ_amx, τ_wmx, τ_s2, τ_a1, τ_a2, t_s, t_a, t_w, z2, z5, θ_arm0, θ_grip0]`` fitted to
   the (y, z) positions of wrist and club-face centre (and shoulder joint, when recorded), with
   the paper's constraint term on the shoulder angle at impact;
@@ -8,7 +8,7 @@
   fitted to the arm and club angles, as in section 2(c).
 
 Cost: Σ r², r the model-minus-recorded coordinates (mm) or angles (mrad) at the recorded
-times.  Method, following NOTES.md's lessons: bounded least squares (``least_squares``, trust
+times.  Method (docs/model.md, "Identification"): bounded least squares (``least_squares``, trust
 region reflective, ``x_scale`` the parameters' typical sizes) in stages — the well-determined
 parameters first, then all — with restarts over the arm-torque rate τ_a1, whose cost has
 several minima (a global scan of τ_a1 in one batch picks the restarts).  Every residual
@@ -65,8 +65,9 @@ RANGES: dict[str, tuple[float, float, float]] = {
 ARM_CLUB_RANGES = {**RANGES, "tau_a1": (-2.0e4, 6.0e4, 500.0), "tau_a2": (-2.0e5, 2.0e5, 1000.0)}
 
 ARM_CLUB_FREE = ("tau_a0", "tau_a1", "tau_a2", "tau_wmx", "t_w", "theta_a0", "theta_w0")
-#: Free parameters, and the well-determined ones fitted first (NOTES.md: strengths, geometry,
-#: starting angles and the wrist switch; the timing of the torque changes only loosely).
+#: Free parameters, and the well-determined ones fitted first: strengths, geometry, starting
+#: angles and the wrist switch; the timing of the torque changes only loosely (docs/model.md,
+#: "Identification").
 FREE = {
     "shoulder-arm-club": VECTOR_NAMES,
     "arm-club-flex": ARM_CLUB_FREE,

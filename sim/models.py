@@ -253,7 +253,8 @@ ARM_CLUB_PARAMS: dict[str, Param] = {
 
 def _build_arm_club(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     # Table 1's distances run from n0 with arm and club in line; the club's own offsets are
-    # measured from the wrist.  Club-head speed and drag are at the face centre (NOTES.md).
+    # measured from the wrist.  Club-head speed and drag are at the face centre (docs/model.md,
+    # "The three models").
     _body(rows, 0, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, -p["z2"]))
     _body(rows, 1, p["M_c"], p["I_c"], (0.0, -(p["z4"] - p["z2"])), (0.0, 0.0))
     _face(rows, (0.0, -(p["z5"] - p["z2"])))
@@ -296,7 +297,7 @@ GRIP_PARAMS: dict[str, Param] = {
     "I_g": _positive("kg m^2", "grip principal inertia"),
     # The paper gives no position for the grip-plus-hands mass centre.  The hands, which carry
     # most of that mass, close round the club just below the wrist hinge: we put the mass centre
-    # at the hinge (z_g = 0) and report the sensitivity to it (NOTES.md).
+    # at the hinge (z_g = 0); its effect is in docs/model.md, "Open modelling choices".
     "z_g": _nonneg("m", "wrist hinge to grip-plus-hands mass centre", 0.0),
     "M_s": _positive("kg", "mass of shaft and head"),
     "I_c": _positive("kg m^2", "club (shaft and head) principal inertia"),
@@ -399,8 +400,8 @@ SAC_PARAMS: dict[str, Param] = {
     "d_face": _nonneg("m", "head mass centre to face centre along the shaft", 0.124),
     "C_sa": _nonneg("N m/rad", "arm-stop stiffness", 5000.0),
     "D_sa": _nonneg("N m s/rad", "arm-stop damping coefficient", 5.0),
-    # A 90° shoulder turn at the top of the backswing (NOTES.md): the re-derivation found the
-    # speed moves −8 … +1 % over −2.0 … −1.0 rad, so this is reported as a sensitivity.
+    # A 90° shoulder turn at the top of the backswing; over −2.0 … −1.0 rad the speed moves by
+    # −7 … +1 % (docs/model.md, "Open modelling choices").
     "theta_s0": Param("rad", "starting shoulder angle", -math.pi / 2),
     "theta_arm0": Param("rad", "starting arm angle, relative to the shoulders"),
     "theta_grip0": Param("rad", "starting wrist-cock angle, grip relative to the arm"),
@@ -430,7 +431,8 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _body(rows, 3, p["M_s"], p["I_c"], (0.0, z4 - p["z3"]), (0.0, 0.0))
     _face(rows, (0.0, p["z5"] - p["z3"]))
     # Shoulder: full torque after a tanh(λt) build-up, then the signed slope τ_s2 after t_s,
-    # held within ±τ_smx (NOTES.md reading of the asterisks).
+    # held within ±τ_smx (the reading under which the asterisks fit: docs/model.md, "Best-fit
+    # vectors").
     _joint(
         rows,
         0,

@@ -11,13 +11,14 @@ Constraint (shoulder-arm-club): "the same constraint on the finish value of the 
 as used in the matching problem" — the matched swing is the golfer's given (fitted) swing, so
 the search holds the shoulder angle at impact to that swing's: θ_s(impact) = θ_s(impact) of the
 baseline, as an exact penalty.  Without it the search finds late swings with the shoulders far
-past square (NOTES.md); with only an upper bound, the timing set learns to drive the shoulders
-backwards (τ_s2 < 0) and whip the arms off them.
+past square; with only an upper bound, the timing set learns to drive the shoulders backwards
+(τ_s2 < 0) and whip the arms off them (docs/model.md, "Open modelling choices").
 
 Method: a (τ_a1, t_w) grid in one ``simulate_batch`` call, a batched compass search (all 2n
 neighbours per batch) from its best cells; for the timing set then differential evolution whose
 whole population is one batch per generation (``vectorized=True``), seeded with the best so
-far, and the compass again.  Rates are searched in log τ_a1, the optimum being flat along it (NOTES.md).
+far, and the compass again.  Rates are searched in log τ_a1, the optimum being flat along it
+(docs/model.md, "Near-optimal swings").
 """
 
 from __future__ import annotations

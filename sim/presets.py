@@ -1,6 +1,6 @@
 """The paper's data: Table 1 (Lampsas), Tables 2–4 and the three golfers' best-fit vectors.
 
-Golfer vectors are read as NOTES.md corrects them (thin spaces restored, Wolstenholme's
+Golfer vectors are read as docs/model.md, "Best-fit vectors", explains (thin spaces restored, Wolstenholme's
 ``5234.416.274`` is ``5234.4, 16.274``; starting angles relative; τ_s2, τ_a2 signed slopes).
 """
 

@@ -5,7 +5,8 @@ that keeps the club folded is
 
     W(t) = (I_c/I_e)(A + Bt) + (m_c r l/I_e)(A + Bt) cos γ − (m_c r l/I_e²)(At + Bt²/2)² sin γ,
 
-and release happens when it falls to zero.  With NOTES.md's corrections
+and release happens when it falls to zero.  With the printing corrections (docs/model.md,
+"Printing corrections")
 (I_e = I_a + M_a z1² + I_c + m_c r², and 4 I_e in the ramp release time) the release angle is
 θ_rel = (I_c + m_c r l cos γ)/(2 m_c r l sin γ) for a step torque and 4/3 of that for a ramp,
 whatever A or B.  The same angle is measured from a simulation with a near-rigid wrist stop.

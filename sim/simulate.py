@@ -44,7 +44,7 @@ from sim.jsonable import finite, finite_float
 from sim.models import ArrayLike, Model, get_model
 
 #: Fixed RK4 step, s.  Impact speeds agree with a DOP853 rtol 1e-10 reference within 0.01 m/s
-#: on every preset at this step (tests/test_accuracy.py); halving it changes them < 0.004 m/s.
+#: on every preset at this step (tests/test_dynamics.py); halving it changes them < 0.002 m/s.
 STEP = 0.002
 
 

@@ -3,7 +3,7 @@
 The paper's golfers' coordinates (appendix B) are not available, so the honest test of
 identification is to simulate a known parameter vector, sample the wrist, club-face centre
 (and shoulder joint) every 10 ms as the photographs were, add measurement noise, and ask a
-fit to recover the vector (NOTES.md, "Swing data").
+fit to recover the vector (docs/model.md, "Identification").
 """
 
 from __future__ import annotations

@@ -76,7 +76,7 @@ def test_energy_balance_on_swings_that_hit_the_stops(name: str) -> None:
 
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_batch_impact_speed_matches_tight_reference(name: str) -> None:
-    """Impact speed within 0.01 m/s of DOP853 at rtol 1e-10 (the issue's accuracy target)."""
+    """Impact speed within 0.01 m/s of DOP853 at rtol 1e-10: the integrator's accuracy contract."""
     model, params = preset(name)
     row = get_model(model).rows(params)[0]
     ref = reference_swing(row)

@@ -1,4 +1,4 @@
-"""Identification on synthetic recordings of the paper's golfers (NOTES.md, "Swing data").
+"""Identification on synthetic recordings of the paper's golfers (docs/model.md, "Identification").
 
 Each golfer's best-fit vector is simulated, sampled every 10 ms up to the ball with 3 mm
 Gaussian noise (seed 1), and fitted from a start 20 % off in every parameter (alternating
@@ -8,7 +8,7 @@ signs).  Tolerances, with reasons:
   higher than that of the generating parameters (it then explains the data as well as the truth);
 - impact speed within 1 %, and τ_smx, τ_amx, z2, z5, θ_arm0, θ_grip0 within 5 % — or within 3σ
   where the fit itself flags the parameter poorly identified: B. J. Hunt's τ_amx, his arms on
-  their stop until late so that it trades against τ_a1, τ_a2, t_a (NOTES.md).
+  their stop until late so that it trades against τ_a1, τ_a2, t_a.
 """
 
 from __future__ import annotations

@@ -64,7 +64,7 @@ def test_every_preset_reaches_the_ball_and_starts_on_its_stops() -> None:
 
 
 def test_head_starts_in_front_and_passes_behind_the_hub() -> None:
-    """NOTES.md: the head starts in front, passes behind n0 and comes forward to the ball."""
+    """The head starts in front, passes behind n0 and comes forward to the ball (docs/model.md)."""
     for name in ("lampsas", "bjh"):
         result = simulate(*preset(name), sample=0.005)
         y = result.history["head_y"]

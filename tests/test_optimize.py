@@ -2,7 +2,7 @@
 
 2(b): t_w within 5 ms of 0.140 s (the paper's optimum is sharp in t_w) and an impact speed of
 at least 65.5 m/s (the paper's 65.69 less the 0.2 m/s by which a flat optimum along τa1 may be
-missed); τa1 is not checked — the optimum is flat along it (NOTES.md).
+missed); τa1 is not checked — the optimum is flat along it (docs/model.md, "Near-optimal swings").
 Golfers: the gains are printed beside the paper's 1.8, 6.5, 3.3 % and must be positive with
 the shoulder angle at impact held (to 1e-3 rad) at the matched swing's.
 """

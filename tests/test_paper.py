@@ -27,8 +27,9 @@ def test_release_angles_with_printed_geometry() -> None:
 
 
 def test_release_angles_with_table1_geometry() -> None:
-    """Table 1's own geometry (l = z4 − z2 = 1.009 m): 0.852 and 1.135 rad, as NOTES.md finds;
-    its I_e with the corrected formula is the printed 1.525 when l is the printed 1.106."""
+    """Table 1's own geometry (l = z4 − z2 = 1.009 m): 0.852 and 1.135 rad; its I_e with the
+    corrected formula is the printed 1.525 when l is the printed 1.106 (docs/model.md,
+    "Printing corrections")."""
     t = table1_phase1()
     assert t.theta_release_step() == pytest.approx(0.852, abs=0.001)
     assert t.theta_release_ramp() == pytest.approx(1.135, abs=0.001)
@@ -53,8 +54,8 @@ def test_simulated_release_agrees_with_closed_form(l: float) -> None:
 
 
 def test_section_2b_optimum_speed() -> None:
-    """τa0 = 0, τa1 = 16 236, t_w = 0.14 give 65.69 m/s within 0.5 % (the issue's tolerance;
-    we get 65.87, +0.27 %: the paper's impact-event details are not all given)."""
+    """τa0 = 0, τa1 = 16 236, t_w = 0.14 give 65.69 m/s within 0.5 % (we get 65.87, +0.27 %: the
+    paper does not give every detail of its impact event, docs/model.md, "Torque laws")."""
     model, params = preset("lampsas-2b")
     assert impact_speed(model, params) == pytest.approx(65.69, rel=5e-3)
 
@@ -132,7 +133,7 @@ def test_golfers_impact_speeds_near_the_papers(golfer: str) -> None:
     centre at the wrist, 90° shoulder turn, arm mass centre from the shoulder joint).
 
     ±4 %: the paper leaves those choices open and the speed moves 5–17 % with the grip mass
-    centre alone (NOTES.md); B. J. Hunt is the furthest, +3.8 %.
+    centre alone (docs/model.md, "Open modelling choices"); B. J. Hunt is the furthest, +3.8 %.
     """
     model, params = preset(golfer)
     assert impact_speed(model, params) == pytest.approx(PAPER_IMPACT_SPEED[golfer], rel=0.04)
@@ -207,3 +208,58 @@ def test_batch_of_variations_is_one_call() -> None:
     single = [impact_speed(model, {**params, "t_w": float(t)}) for t in t_w]
     np.testing.assert_array_equal(batch.impact_speed, single)
     assert get_model(model).rows(params).shape[0] == 1
+
+
+GOLFERS = ("bjh", "gmh", "gw")
+
+
+def _z1_from_n0(golfer: str, p: dict) -> dict:
+    return {**p, "z1": p["z1"] - p["y1"]}
+
+
+def _head_at_table_3(golfer: str, p: dict) -> dict:
+    t = TABLE_3[golfer]
+    return {**p, "d_face": -(t["z4"] - t["z2"]) - p["z5"]}
+
+
+def _absolute_angles(golfer: str, p: dict) -> dict:
+    arm, grip = p["theta_arm0"], p["theta_grip0"]
+    return {**p, "theta_arm0": arm + math.pi / 2, "theta_grip0": grip - arm}
+
+
+def _no_slopes(golfer: str, p: dict) -> dict:
+    return {**p, "tau_s2": 0.0, "tau_a2": 0.0}
+
+
+@pytest.mark.parametrize(
+    "change, percent",
+    [
+        ({"z_g": 0.06}, (-6.7, -8.0, -5.3)),
+        ({"z_g": 0.12}, (-15.6, -17.2, -11.5)),
+        ({"theta_s0": -2.0}, (0.6, -4.6, 0.7)),
+        ({"theta_s0": -1.3}, (-2.4, 0.4, -2.5)),
+        ({"theta_s0": -1.0}, (-7.1, -1.2, -6.9)),
+        (_z1_from_n0, (1.7, 5.9, 9.5)),
+        (_head_at_table_3, (-0.2, -0.2, -0.1)),
+        ({"C_sa": 1000.0}, (0.7, 2.8, 2.3)),
+        ({"C_sa": 20000.0}, (0.1, 0.6, 0.2)),
+        ({"y_ball": 0.0}, (-0.5, 0.4, -0.5)),
+        ({"y_ball": 0.3}, (0.3, -0.5, 0.3)),
+        ({"C_d": 0.0}, (0.8, 0.9, 0.8)),
+        ({"lam": 50.0}, (-1.7, 1.5, 0.8)),
+        ({"lam": 200.0}, (-0.3, -0.9, -0.3)),
+        ({"D_sa": 0.0}, (-0.1, -0.4, -0.1)),
+        ({"D_w": 0.0}, (-0.4, -0.0, -0.0)),
+        (_absolute_angles, (-48.8, -35.7, -41.1)),
+        (_no_slopes, (-0.3, 0.0, 0.0)),
+    ],
+    ids=lambda v: v.__name__.strip("_") if callable(v) else str(v),
+)
+def test_open_choices_move_the_speed_as_docs_model_says(change, percent) -> None:
+    """The figures of docs/model.md ("Open modelling choices", "Best-fit vectors"), printed to
+    0.1 %: each within 0.05 percentage point, so a changed model or a stale page fails."""
+    for golfer, expected in zip(GOLFERS, percent):
+        model, params = preset(golfer)
+        varied = change(golfer, params) if callable(change) else {**params, **change}
+        moved = 100.0 * (impact_speed(model, varied) / impact_speed(model, params) - 1.0)
+        assert moved == pytest.approx(expected, abs=0.05 + 1e-9), golfer

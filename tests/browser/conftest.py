@@ -1,8 +1,8 @@
 """Fixtures for the browser tests: Debian's chromium via Playwright, a live service, a viewer.
 
 The data are real: recordings and motions come from ``sim.simulate`` of the paper's G. M. Hunt
-vector (NOTES.md, section 3), sampled every 10 ms with 2 mm of measurement noise as the notes
-prescribe for synthetic recordings.  Fit and near-optimal results come from a real Celery
+vector (docs/model.md, "Best-fit vectors"), sampled every 10 ms with 2 mm of measurement noise, as
+docs/model.md, "Identification", describes synthetic recordings.  Fit and near-optimal results come from a real Celery
 worker running ``sim.fit`` / ``sim.optimize`` on that recording.
 """
 
@@ -36,7 +36,7 @@ CHROMIUM_FLAGS = [
     "--enable-unsafe-swiftshader",
 ]
 ARTIFACTS = ROOT / "artifacts"
-# The paper's near-optimal G. M. Hunt (only tau_a1 and t_w free): 57.21 m/s (NOTES.md).
+# The paper's near-optimal G. M. Hunt (only tau_a1 and t_w free, section 3(b)): 57.21 m/s.
 GMH_NEAR_OPTIMAL = {"tau_a1": 2712.0, "t_w": 0.1215}
 
 
@@ -83,7 +83,7 @@ def gmh_histories() -> tuple[dict, dict, dict]:
     optimal = simulate(model, {**params, **GMH_NEAR_OPTIMAL}, sample=0.002).to_dict()
     rec = simulate(model, params, sample=0.01).to_dict()["history"]
     rng = np.random.default_rng(5)
-    # The recording stops before impact, as a real one does (NOTES.md).
+    # The recording stops before impact, as a real one does (docs/model.md, "Identification").
     keep = np.asarray(rec["t"]) < best["impact_time"] - 0.003
     cols = {"t": np.asarray(rec["t"])[keep]}
     for out, (y, z) in {"wrist": ("wrist_y", "wrist_z"), "club": ("head_y", "head_z")}.items():

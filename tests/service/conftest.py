@@ -98,7 +98,7 @@ def backend_api(backend_env) -> Iterator[Api]:
 @lru_cache
 def swing_csv(golfer: str = "gmh", noise_mm: float = 2.0, seed: int = 0) -> str:
     """A recording of one of the paper's golfers: his best-fit swing simulated by sim and
-    sampled every 10 ms with a few millimetres of measurement noise (paper NOTES, "Swing data")."""
+    sampled every 10 ms with a few millimetres of measurement noise (docs/model.md, "Identification")."""
     from sim.presets import preset
     from sim.synth import synthesize
 
