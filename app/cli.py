@@ -109,7 +109,7 @@ def serve(
     api = create_app(settings)
     handle = None
     if viewer:
-        # The viewer (app.viewer, issue 5) runs in this process; the dashboard links to it.
+        # The viewer (app.viewer) runs in this process; the dashboard links to it.
         from app.viewer import start_viewer
 
         handle = start_viewer(settings, host=host)

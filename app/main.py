@@ -58,12 +58,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (health, coaches, golfers, swings, jobs):
         app.include_router(module.router, prefix=API_PREFIX)
 
-    # ---- Dashboard (issue 5) ---------------------------------------------------------------
-    # The dashboard's router is mounted here, outside /api/v1:
-    #     from app.dashboard import router as dashboard_router
-    #     app.include_router(dashboard_router)
+    # The dashboard lives outside /api/v1.
     from app.dashboard import router as dashboard_router
 
     app.include_router(dashboard_router)
-    # -----------------------------------------------------------------------------------------
     return app
