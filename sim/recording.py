@@ -15,15 +15,29 @@ from __future__ import annotations
 
 import json
 import math
+import operator
+import re
+from collections import Counter
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
 MAX_SAMPLES = 100_000
 MIN_SAMPLES = 8
+# A recording has at most seven columns; a header or object far wider is not a recording,
+# and the cap keeps the work (and the error message) bounded whatever the upload holds.
+MAX_COLUMNS = 256
 COLUMNS = ("t", "wrist_y", "wrist_z", "club_y", "club_z")
 SHOULDER_COLUMNS = ("shoulder_y", "shoulder_z")
+
+# Time axis.  ``t`` counts from the start of the downswing (the top of the backswing), and a
+# downswing lasts 0.1 s to 1.5 s to impact (a full swing about 0.25 s, a slow pitch or an arm
+# swing without a club longer); so the first sample lies within one downswing of t = 0.
+# Capture systems sample at 50 Hz (video) to 10 kHz (high-speed cameras): a sample spacing
+# outside 0.1-20 ms is a unit or clock mistake.
+DURATION = (0.1, 1.5)
+SPACING = (1e-4, 0.02)
 
 # Time base: a motion-capture clock drops or doubles frames; more than 10 % jitter in the
 # spacing means samples are missing, and a fit would weight the swing unevenly.
@@ -47,6 +61,15 @@ HUB_SHOULDER_MAX = 0.5
 # a swapped or mislabelled marker, not a swing.
 RIGIDITY_TOLERANCE = 0.25
 
+# 3-D markers: a capture volume is a few metres across and its origin on the floor nearby,
+# so a coordinate beyond 100 m is a unit mistake (millimetres read as metres).  No marker is
+# further from n0 than the arm and club together reach (HUB_WRIST + CLUB_LENGTH, rounded up).
+# The markers sweep arcs of 0.7-1.6 m radius, so their RMS spread across the line of best
+# fit is tens of centimetres: under 5 cm they lie along a line and no plane is determined.
+LAB_EXTENT = 100.0
+REACH = 3.0
+MIN_PLANE_SPREAD = 0.05
+
 # The swing plane contains the target line to within the stance's few tens of degrees; a
 # plane whose horizontal is further than 45 deg from lab x means the lab axes are mislabelled.
 MAX_PLANE_YAW_COS = math.cos(math.radians(45.0))
@@ -61,11 +84,14 @@ class RecordingError(ValueError):
     """
 
     def __init__(self, problem: str, row: int | None = None, field: str | None = None):
-        self.row = row
-        self.field = field
-        self.problem = problem
-        where = [f"row {row}"] * (row is not None) + [f"column {field}"] * (field is not None)
-        super().__init__(": ".join([", ".join(where), problem]) if where else problem)
+        # Plain Python types whatever the caller passes (a numpy index, say): the error ends
+        # up in JSON payloads and logs.
+        self.row = None if row is None else operator.index(row)
+        self.field = None if field is None else str(field)
+        self.problem = str(problem)
+        where = [f"row {self.row}"] * (row is not None)
+        where += [f"column {self.field}"] * (field is not None)
+        super().__init__(": ".join([", ".join(where), self.problem]) if where else self.problem)
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -167,7 +193,10 @@ class Recording:
             pts[name] = _as_points(values, name, 2, n, (f"{name}_y", f"{name}_z"))
         if n < MIN_SAMPLES:
             raise RecordingError(f"{n} samples, fewer than the {MIN_SAMPLES} needed", field="t")
-        _check_time(t)
+        _check_start(t)
+        with np.errstate(over="ignore", invalid="ignore"):  # a wild axis is refused just below
+            _check_time(t)
+        _check_rate_and_duration(t)
         _check_segments(pts)
         for name, hi in (("phi", math.pi / 2), ("plane_residual_mm", math.inf)):
             value = getattr(self, name)
@@ -223,7 +252,11 @@ class Recording:
 
     @classmethod
     def from_csv(cls, text: str) -> Recording:
-        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order)."""
+        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order).
+
+        Values are ASCII decimal numbers (``-0.25``, ``1e-3``); other digits (Arabic-Indic,
+        full-width) and Python's ``1_000`` are refused, not read as numbers.
+        """
         lines = text.lstrip("\ufeff").splitlines()
         while lines and not lines[-1].strip():
             lines.pop()
@@ -231,23 +264,17 @@ class Recording:
             raise RecordingError("empty CSV: no header")
         if len(lines) - 1 > MAX_SAMPLES:
             raise RecordingError(f"{len(lines) - 1} rows, more than the {MAX_SAMPLES} allowed")
-        header = [h.strip() for h in lines[0].split(",")]
+        header = [h.strip() for h in lines[0].split(",", MAX_COLUMNS)]
+        if len(header) > MAX_COLUMNS:
+            raise RecordingError(f"more than the {MAX_COLUMNS} columns allowed in the header")
         columns = _check_header(header)
-        values = np.empty((len(lines) - 1, len(header)))
-        for r, line in enumerate(lines[1:], start=1):
-            cells = line.split(",")
-            if len(cells) != len(header):
-                missing = header[len(cells)] if len(cells) < len(header) else None
-                raise RecordingError(
-                    f"{len(cells)} fields where the header has {len(header)}", row=r, field=missing
-                )
-            for c, cell in enumerate(cells):
-                try:
-                    values[r - 1, c] = float(cell)
-                except ValueError:
-                    raise RecordingError(
-                        f"{cell.strip()!r} is not a number", row=r, field=header[c]
-                    ) from None
+        rows = lines[1:]
+        pattern = re.compile(f"{_NUMBER}(?:,{_NUMBER}){{{len(header) - 1}}}", _NUMBER_FLAGS)
+        for r, line in enumerate(rows, start=1):
+            if pattern.fullmatch(line) is None:
+                _raise_bad_row(line, r, header)
+        cells = ",".join(rows).split(",") if rows else []
+        values = np.array(cells, dtype=np.float64).reshape(len(rows), len(header))
         col = {name: values[:, header.index(name)] for name in columns}
         _check_finite(values, tuple(header))
         return cls(t=col["t"], **_pairs(col))
@@ -294,7 +321,7 @@ class Recording:
     def _from_json_3d(cls, obj: dict) -> Recording:
         unknown = sorted(set(obj) - {"t", "markers", "hub"})
         if unknown:
-            raise RecordingError(f"unknown keys {unknown}", field=", ".join(unknown))
+            raise RecordingError(f"unknown keys {_names(unknown)}", field=_fields(unknown))
         if "t" not in obj:
             raise RecordingError("missing key", field="t")
         markers = obj["markers"]
@@ -302,7 +329,7 @@ class Recording:
             raise RecordingError("must be an object of marker lists", field="markers")
         unknown = sorted(set(markers) - {"wrist", "club", "shoulder"})
         if unknown:
-            raise RecordingError(f"unknown markers {unknown}", field=", ".join(unknown))
+            raise RecordingError(f"unknown markers {_names(unknown)}", field=_fields(unknown))
         for name in ("wrist", "club"):
             if name not in markers:
                 raise RecordingError("missing marker", field=name)
@@ -363,9 +390,20 @@ class Recording:
             raise RecordingError(
                 f"{len(t)} samples, fewer than the {MIN_SAMPLES} needed", field="t"
             )
+        lab = dict(pts) if hub is None else pts | {"hub": _as_points([hub], "hub", 3)}
+        for name, p in lab.items():
+            _check_lab_extent(p, name)
         every = np.concatenate(list(pts.values()))
         centre = every.mean(axis=0)
-        normal = np.linalg.svd(every - centre, full_matrices=False)[2][2]
+        _, spread, axes = np.linalg.svd(every - centre, full_matrices=False)
+        across = float(spread[1]) / math.sqrt(len(every))  # RMS distance from the best line
+        if across < MIN_PLANE_SPREAD:
+            raise RecordingError(
+                f"the markers lie along a line (RMS {1000.0 * across:.3g} mm across it): "
+                "they determine no swing plane",
+                field="markers",
+            )
+        normal = axes[2]
         residual_mm = 1000.0 * float(np.sqrt(np.mean(((every - centre) @ normal) ** 2)))
         phi = float(np.arctan2(abs(normal[2]), np.hypot(normal[0], normal[1])))
 
@@ -385,11 +423,21 @@ class Recording:
         plane = {name: (p - centre) @ basis for name, p in pts.items()}
 
         if hub is not None:
-            origin = (_as_points([hub], "hub", 3)[0] - centre) @ basis
+            origin = (lab["hub"][0] - centre) @ basis
         elif "shoulder" in plane:
             origin = _circle_centre(plane["shoulder"])
         else:
             raise RecordingError("needed to place n0 when there is no shoulder marker", field="hub")
+        n0 = centre + basis @ origin
+        for name, p in pts.items():
+            reach = np.linalg.norm(p - n0, axis=1)
+            far = np.flatnonzero(reach > REACH)
+            if far.size:
+                raise RecordingError(
+                    f"{reach[far[0]]:.4g} m from n0, beyond the {REACH:g} m that arm and club reach",
+                    row=far[0] + 1,
+                    field=name,
+                )
         return cls(
             t=t,
             wrist=plane["wrist"] - origin,
@@ -410,6 +458,46 @@ def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
     return {"shoulder": None} | pair
 
 
+# A CSV value: an ASCII decimal number, or nan/inf (refused later, naming the cell, as not
+# finite).  re.ASCII keeps \d to 0-9.
+_NUMBER = r"[ \t]*[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf|infinity)[ \t]*"
+_NUMBER_FLAGS = re.ASCII | re.IGNORECASE
+
+
+def _cut(value: str, limit: int = 40) -> str:
+    """A cell or name cut to ``limit`` characters: errors never echo a whole upload."""
+    return value if len(value) <= limit else value[:limit] + "..."
+
+
+def _shown(value: str) -> str:
+    return repr(_cut(value))
+
+
+def _names(names: list[str], limit: int = 5) -> str:
+    shown = ", ".join(_shown(n) for n in names[:limit])
+    return f"[{shown}]" + (f" and {len(names) - limit} more" if len(names) > limit else "")
+
+
+def _fields(names: list[str], limit: int = 5) -> str:
+    """The ``field`` of an error about several names: the first few, each cut."""
+    return ", ".join(_cut(n) for n in names[:limit])
+
+
+def _raise_bad_row(line: str, row: int, header: list[str]) -> NoReturn:
+    """Raise naming the row and column of the first cell that is not a number."""
+    cells = line.split(",", len(header))
+    if len(cells) != len(header):
+        missing = header[len(cells)] if len(cells) < len(header) else None
+        fields = f"{len(cells)}" if len(cells) < len(header) else "more"
+        raise RecordingError(
+            f"{fields} fields where the header has {len(header)}", row=row, field=missing
+        )
+    number = re.compile(_NUMBER, _NUMBER_FLAGS)
+    c, cell = next((c, cell) for c, cell in enumerate(cells) if number.fullmatch(cell) is None)
+    hint = "" if cell.isascii() else " (numbers are written with the ASCII digits 0-9)"
+    raise RecordingError(f"{_shown(cell.strip())} is not a number{hint}", row=row, field=header[c])
+
+
 def _circle_centre(p: np.ndarray) -> np.ndarray:
     """Kåsa fit: |p|^2 = 2 c.p + k is linear in the centre c and k."""
     a = np.column_stack([2.0 * p, np.ones(len(p))])
@@ -423,12 +511,15 @@ def _circle_centre(p: np.ndarray) -> np.ndarray:
 
 def _check_header(names: list[str]) -> tuple[str, ...]:
     """The recognised columns present; raise on missing, unknown, duplicate or half pairs."""
-    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if len(names) > MAX_COLUMNS:
+        raise RecordingError(f"{len(names)} columns, more than the {MAX_COLUMNS} allowed")
+    duplicates = sorted(n for n, k in Counter(names).items() if k > 1)
     if duplicates:
-        raise RecordingError(f"duplicate columns {duplicates}", field=", ".join(duplicates))
-    unknown = [n for n in names if n not in COLUMNS + SHOULDER_COLUMNS]
+        raise RecordingError(f"duplicate columns {_names(duplicates)}", field=_fields(duplicates))
+    known = set(COLUMNS + SHOULDER_COLUMNS)
+    unknown = [n for n in names if n not in known]
     if unknown:
-        raise RecordingError(f"unknown columns {unknown}", field=", ".join(unknown))
+        raise RecordingError(f"unknown columns {_names(unknown)}", field=_fields(unknown))
     for name in COLUMNS:
         if name not in names:
             raise RecordingError("missing column", field=name)
@@ -457,6 +548,49 @@ def _check_time(t: np.ndarray) -> None:
             f"{SPACING_TOLERANCE:.0%}",
             row=i + 1,
             field="t",
+        )
+
+
+def _check_start(t: np.ndarray) -> None:
+    if not abs(t[0]) <= DURATION[1]:
+        raise RecordingError(
+            f"the first sample is at {float(t[0])!r} s: t counts from the start of the "
+            f"downswing, so it lies within {DURATION[1]:g} s of t = 0",
+            row=1,
+            field="t",
+        )
+
+
+def _within(value: float, bounds: tuple[float, float]) -> bool:
+    """``value`` in ``bounds`` to rounding: a 50 Hz clock's spacings are 0.02 s +- 1 ulp."""
+    return bounds[0] * (1.0 - 1e-9) <= value <= bounds[1] * (1.0 + 1e-9)
+
+
+def _check_rate_and_duration(t: np.ndarray) -> None:
+    spacing = float(np.median(np.diff(t)))
+    if not _within(spacing, SPACING):
+        raise RecordingError(
+            f"samples {spacing:.6g} s apart ({1.0 / spacing:.6g} Hz): motion capture samples "
+            f"at {1.0 / SPACING[1]:g} Hz to {1.0 / SPACING[0]:g} Hz",
+            field="t",
+        )
+    duration = float(t[-1] - t[0])
+    if not _within(duration, DURATION):
+        raise RecordingError(
+            f"the recording lasts {duration:.6g} s: a downswing lasts "
+            f"{DURATION[0]:g}-{DURATION[1]:g} s",
+            field="t",
+        )
+
+
+def _check_lab_extent(p: np.ndarray, name: str) -> None:
+    far = np.flatnonzero(np.abs(p).max(axis=1) > LAB_EXTENT)
+    if far.size:
+        raise RecordingError(
+            f"a coordinate {float(np.abs(p[far[0]]).max())!r} m from the lab origin, more than "
+            f"{LAB_EXTENT:g} m (are the markers in millimetres?)",
+            row=far[0] + 1,
+            field=name,
         )
 
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.recording import MAX_SAMPLES, Recording, RecordingError
+from sim.recording import MAX_COLUMNS, MAX_SAMPLES, Recording, RecordingError
 
 PHI = 0.6109  # plane inclination to the vertical used for the 3-D fits (35 deg)
 
@@ -103,7 +103,7 @@ def test_arrays_are_read_only_float64():
 
 
 def test_with_noise_is_seeded_and_leaves_the_original():
-    rec = swing(n=400)
+    rec = swing(n=400, dt=0.002)
     a, b = rec.with_noise(0.003, seed=1), rec.with_noise(0.003, seed=1)
     assert np.array_equal(a.club, b.club)
     assert not np.array_equal(a.club, rec.with_noise(0.003, seed=2).club)
@@ -213,13 +213,95 @@ def test_too_few_samples():
     empty = {name: [] for name in ("t", "wrist_y", "wrist_z", "club_y", "club_z")}
     raises(lambda: Recording.from_json(empty), None, "t")
     raises(lambda: Recording.from_csv("t,wrist_y,wrist_z,club_y,club_z\n"), None, "t")
-    assert swing(n=8).n == 8
+    assert swing(n=8, dt=0.015).n == 8
 
 
 def test_size_guard():
     text = "t,wrist_y,wrist_z,club_y,club_z\n" + "0,0,0,0,0\n" * (MAX_SAMPLES + 1)
     err = raises(lambda: Recording.from_csv(text), None, None)
     assert "100000" in str(err)
+
+
+def test_error_payload_is_plain_python():
+    # Every error reaches JSON payloads: numpy indices must not leak into row (issue 8).
+    err = RecordingError("late sample", row=np.int64(12), field=np.str_("t"))
+    assert type(err.row) is int and type(err.field) is str and type(err.problem) is str
+    assert json.dumps({"row": err.row, "field": err.field}) == '{"row": 12, "field": "t"}'
+    rec = swing()
+    for row, value in ((12, rec.t[10]), (20, rec.t[19] + 0.0015), (40, rec.t[0])):
+        text = edit_csv(rec, row, "t", repr(float(value)))  # duplicate, late, time going back
+        err = raises(lambda: Recording.from_csv(text), row, "t")  # noqa: B023
+        assert type(err.row) is int
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        "\u0660.\u0660\u0661",  # Arabic-Indic 0.01
+        "\uff10.\uff10\uff11",  # full-width 0.01
+        "\u0967",  # Devanagari 1
+        "1_000",
+        "0x10",
+        "",
+        "1.0.0",
+    ],
+)
+def test_csv_numbers_are_ascii_decimals(value):
+    text = edit_csv(swing(), 4, "club_y", value)
+    err = raises(lambda: Recording.from_csv(text), 4, "club_y")
+    assert "is not a number" in str(err)
+    if not value.isascii():
+        assert "ASCII digits" in str(err)
+
+
+def test_csv_accepts_every_ascii_number_spelling():
+    rec = swing()
+    for value in ("+0.5", "5e-1", ".5", "5.E-1", " 0.5\t"):
+        back = Recording.from_csv(edit_csv(rec, 4, "club_y", value))
+        assert back.club[3, 0] == 0.5
+
+
+def test_wide_header_is_refused_linearly_with_a_bounded_message():
+    names = ",".join(f"x{i}" for i in range(100_000))
+    err = raises(
+        lambda: Recording.from_csv(f"t,wrist_y,wrist_z,club_y,club_z,{names}\n"), None, None
+    )
+    assert f"{MAX_COLUMNS} columns" in str(err)
+    duplicates = "t,wrist_y,wrist_z,club_y,club_z" + ",t" * (MAX_COLUMNS - 10)
+    err = raises(lambda: Recording.from_csv(duplicates + "\n"), None, "t")
+    unknown = ",".join(f"{'q' * 1000}{i}" for i in range(MAX_COLUMNS - 10))
+    with pytest.raises(RecordingError, match="unknown columns") as info:
+        Recording.from_csv(f"t,{unknown}\n")
+    assert len(str(info.value)) < 600 and str(info.value).endswith("and 241 more")
+    with pytest.raises(RecordingError, match="columns, more than"):
+        Recording.from_json({f"k{i}": [] for i in range(MAX_COLUMNS + 1)})
+
+
+def test_time_axis_must_be_a_downswing():
+    rec = swing()
+    arrays = dict(wrist=rec.wrist, club=rec.club, shoulder=rec.shoulder)
+    n = rec.n
+    for t, row, words in [
+        (3600.0 * np.arange(n), None, "Hz"),  # an hour apart
+        (1e-300 * np.arange(n), None, "Hz"),
+        (np.r_[-1e308, 0.01 * np.arange(1, n - 1), 1e308], 1, "first sample"),  # +-1e308
+        (np.r_[0.01 * np.arange(n - 1), 1e308], n, "spacing"),
+        (0.03 * np.arange(n), None, "Hz"),  # 33 Hz: below 50 Hz
+        (5e-5 * np.arange(n), None, "Hz"),  # 20 kHz
+        (0.002 * np.arange(n), None, "lasts"),  # 0.078 s
+        (0.02 * np.arange(n), None, "lasts"),  # 0.78 s is fine ...
+        (100.0 + 0.01 * np.arange(n), 1, "first sample"),  # ... a clock not reset is not
+    ]:
+        if words == "lasts" and 0.1 <= t[-1] - t[0] <= 1.5:
+            Recording(t=t, **arrays)
+            continue
+        err = raises(lambda: Recording(t=t, **arrays), row, "t")  # noqa: B023
+        assert words in str(err)
+    slow = swing(n=200, dt=0.007)
+    t = 0.008 * np.arange(200)  # 1.59 s
+    err = raises(lambda: Recording(t=t, wrist=slow.wrist, club=slow.club), None, "t")
+    assert "lasts" in str(err)
+    Recording(t=-1.0 + 0.01 * np.arange(n), **arrays)  # a recording may start before the top
 
 
 def with_row(rec: Recording, row: int, **points) -> Recording:
@@ -392,6 +474,32 @@ def test_plane_fit_rejects_mislabelled_lab_axes():
     raises(lambda: Recording.from_markers_3d(t, wrist, club, shoulder, hub), None, "markers")
 
 
+def test_plane_fit_rejects_collinear_markers():
+    t, *_ = planar_markers()
+    n = len(t)
+    along = np.linspace(0.0, 1.0, n)[:, None] * np.array([[1.0, 0.0, 0.2]])
+    hub = np.array([0.0, 0.0, 1.5])
+    wrist = hub + np.array([0.0, 0.0, -0.7]) + 0.0 * along
+    club = wrist + np.array([0.0, 0.0, -1.1])
+    rng = np.random.default_rng(3)
+    noisy = [p + rng.normal(0.0, 0.001, p.shape) for p in (wrist, club)]  # 1 mm of noise
+    err = raises(lambda: Recording.from_markers_3d(t, *noisy, hub=hub), None, "markers")
+    assert "line" in str(err)
+
+
+def test_plane_fit_bounds_lab_coordinates_and_reach():
+    t, wrist, club, shoulder, hub, _ = planar_markers()
+    err = raises(
+        lambda: Recording.from_markers_3d(t, 1000 * wrist, 1000 * club, hub=1000 * hub), 1, "wrist"
+    )
+    assert "millimetres" in str(err)
+    raises(lambda: Recording.from_markers_3d(t, wrist, club, hub=[1e300, 0.0, 0.0]), 1, "hub")
+    far = club.copy()
+    far[9] += 3.0 * np.cross(*plane_basis(PHI, 0.2))  # 3 m out of the plane
+    err = raises(lambda: Recording.from_markers_3d(t, wrist, far, shoulder, hub), 10, "club")
+    assert "reach" in str(err)
+
+
 def test_plane_fit_json_errors():
     t, wrist, club, shoulder, hub, _ = planar_markers()
     obj = {
@@ -435,7 +543,7 @@ def test_arm_angle_branch(start):
     # Branch (-3π/2, π/2]: past-vertical backswings stay negative, a start past the bottom positive.
     theta_a = start + 0.02 * np.arange(10)
     wrist = 0.9 * direction(theta_a)
-    rec = Recording(t=0.01 * np.arange(10), wrist=wrist, club=wrist + direction(theta_a - 1.0))
+    rec = Recording(t=0.02 * np.arange(10), wrist=wrist, club=wrist + direction(theta_a - 1.0))
     arm, club = rec.arm_club_angles()
     np.testing.assert_allclose(arm, theta_a, rtol=0, atol=1e-12)
     np.testing.assert_allclose(club - arm, -1.0, rtol=0, atol=1e-12)
@@ -446,8 +554,9 @@ def test_arm_angle_branch(start):
 
 @st.composite
 def recordings(draw):
-    n = draw(st.integers(8, 40))
-    dt = draw(st.floats(1e-3, 0.05))
+    n = draw(st.integers(8, 200))
+    # Any rate from 50 Hz to 10 kHz that keeps the downswing within 0.1-1.5 s.
+    dt = draw(st.floats(max(1e-4, 0.1 / (n - 1) * (1 + 1e-9)), min(0.02, 1.5 / (n - 1))))
     t0 = draw(st.floats(-1.0, 1.0))
     angle = st.floats(-10.0, 10.0)
     theta_a = np.array(draw(st.lists(angle, min_size=n, max_size=n)))
