@@ -37,7 +37,7 @@ from sim.presets import (
     standard_man,
 )
 from sim.progress import CancelCheck, ProgressCallback, Tracker
-from sim.recording import Recording, RecordingError
+from sim.recording import FULL_SWING, Recording, RecordingError
 from sim.simulate import history_to_json, simulate, simulate_batch
 from sim.trials import BudgetExpired, Evaluator, Space, monotone
 
@@ -372,6 +372,7 @@ def fit(
     t0 = time.monotonic()
     if not isinstance(recording, Recording):
         raise RecordingError(f"expected a Recording, got {type(recording).__name__}")
+    recording.require(FULL_SWING, "a fit")
     m = get_model(model)
     if m.name not in FREE:
         raise ParameterError(f"model {m.name!r} cannot be fitted (known: {', '.join(FREE)})")

@@ -24,6 +24,12 @@ MAX_SAMPLES = 100_000
 MIN_SAMPLES = 8
 COLUMNS = ("t", "wrist_y", "wrist_z", "club_y", "club_z")
 SHOULDER_COLUMNS = ("shoulder_y", "shoulder_z")
+#: Markers a recording may hold, each a (y, z) column pair.  A full swing has wrist and club
+#: (and the shoulder when captured); the elementary swings of a session have no club: shoulder
+#: and wrist (torso-arms) or the shoulder alone (torso).
+MARKERS = ("shoulder", "wrist", "club")
+#: What a reader requires unless told otherwise: a full swing.
+FULL_SWING = ("wrist", "club")
 
 # Time base: a motion-capture clock drops or doubles frames; more than 10 % jitter in the
 # spacing means samples are missing, and a fit would weight the swing unevenly.
@@ -144,14 +150,16 @@ class Recording:
 
     ``t`` (n,) s from the start of the downswing; ``wrist``, ``club`` (n, 2) positions (y, z)
     in m of the wrist joint and the club-face centre relative to n0; ``shoulder`` (n, 2) the
-    lead shoulder joint or None; ``phi`` the plane's inclination to the vertical (rad) and
+    lead shoulder joint; ``phi`` the plane's inclination to the vertical (rad) and
     ``plane_residual_mm`` the RMS out-of-plane residual (mm), both set only by a 3-D fit.
+    A marker not recorded is None: a full swing has wrist and club, an elementary swing
+    shoulder and wrist, or the shoulder alone (a club needs the wrist it hangs from).
     Arrays are read-only float64.  Construction validates; errors are :class:`RecordingError`.
     """
 
     t: np.ndarray
-    wrist: np.ndarray
-    club: np.ndarray
+    wrist: np.ndarray | None
+    club: np.ndarray | None
     shoulder: np.ndarray | None = None
     phi: float | None = None
     plane_residual_mm: float | None = None
@@ -159,9 +167,8 @@ class Recording:
     def __post_init__(self) -> None:
         t = _as_points(self.t, "t", 0)
         n = len(t)
-        arrays = {"wrist": self.wrist, "club": self.club}
-        if self.shoulder is not None:
-            arrays["shoulder"] = self.shoulder
+        arrays = {name: getattr(self, name) for name in MARKERS if getattr(self, name) is not None}
+        _check_markers(tuple(arrays))
         pts = {}
         for name, values in arrays.items():
             pts[name] = _as_points(values, name, 2, n, (f"{name}_y", f"{name}_z"))
@@ -185,6 +192,17 @@ class Recording:
     def n(self) -> int:
         """Number of samples."""
         return len(self.t)
+
+    @property
+    def markers(self) -> tuple[str, ...]:
+        """The markers recorded, in :data:`MARKERS` order."""
+        return tuple(name for name in MARKERS if getattr(self, name) is not None)
+
+    def require(self, markers: tuple[str, ...], what: str) -> None:
+        """Raise, naming the first missing marker, unless all of ``markers`` are recorded."""
+        for name in markers:
+            if getattr(self, name) is None:
+                raise RecordingError(f"{what} needs the {name} marker", field=name)
 
     @property
     def dt(self) -> float:
@@ -213,6 +231,8 @@ class Recording:
         positive; the first wrist cock (club - arm) lies in (-π, π], so Table 1's cocked club
         comes back as -2.792 - 2.242 = -5.034 rad.  Both are then unwrapped in time.
         """
+        self.require(FULL_SWING, "arm and club angles")
+        assert self.wrist is not None and self.club is not None
         arm = np.unwrap(_angles(self.wrist))
         club = np.unwrap(_angles(self.club - self.wrist))
         arm -= 2.0 * np.pi * np.ceil((arm[0] - np.pi / 2) / (2.0 * np.pi))
@@ -222,8 +242,12 @@ class Recording:
     # -- CSV ------------------------------------------------------------------------------
 
     @classmethod
-    def from_csv(cls, text: str) -> Recording:
-        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order)."""
+    def from_csv(cls, text: str, markers: tuple[str, ...] = FULL_SWING) -> Recording:
+        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order).
+
+        ``markers`` are the marker pairs required (a full swing's wrist and club unless told
+        otherwise); other pairs of :data:`MARKERS` are read when present.
+        """
         lines = text.lstrip("\ufeff").splitlines()
         while lines and not lines[-1].strip():
             lines.pop()
@@ -232,7 +256,7 @@ class Recording:
         if len(lines) - 1 > MAX_SAMPLES:
             raise RecordingError(f"{len(lines) - 1} rows, more than the {MAX_SAMPLES} allowed")
         header = [h.strip() for h in lines[0].split(",")]
-        columns = _check_header(header)
+        columns = _check_header(header, markers)
         values = np.empty((len(lines) - 1, len(header)))
         for r, line in enumerate(lines[1:], start=1):
             cells = line.split(",")
@@ -262,10 +286,11 @@ class Recording:
     # -- JSON -----------------------------------------------------------------------------
 
     @classmethod
-    def from_json(cls, obj: dict | str) -> Recording:
+    def from_json(cls, obj: dict | str, markers: tuple[str, ...] = FULL_SWING) -> Recording:
         """Read the 2-D form (CSV column names as keys, ``phi``/``plane_residual_mm``
         optional) or the 3-D form ``{"t", "markers": {"wrist", "club", "shoulder"?},
-        "hub"?}`` in lab metres (x toward the target, z up), whose plane is fitted."""
+        "hub"?}`` in lab metres (x toward the target, z up), whose plane is fitted.
+        ``markers`` are required as in :meth:`from_csv`."""
         if isinstance(obj, str):
             try:
                 obj = json.loads(obj)
@@ -274,9 +299,9 @@ class Recording:
         if not isinstance(obj, dict):
             raise RecordingError(f"expected a JSON object, got {type(obj).__name__}")
         if "markers" in obj:
-            return cls._from_json_3d(obj)
+            return cls._from_json_3d(obj, markers)
         scalars = ("phi", "plane_residual_mm")
-        columns = _check_header([k for k in obj if k not in scalars])
+        columns = _check_header([k for k in obj if k not in scalars], markers)
         t = _as_points(obj["t"], "t", 0)
         col = {name: _as_points(obj[name], name, 0, len(t)) for name in columns[1:]}
         for name in scalars:
@@ -291,7 +316,7 @@ class Recording:
         )
 
     @classmethod
-    def _from_json_3d(cls, obj: dict) -> Recording:
+    def _from_json_3d(cls, obj: dict, required: tuple[str, ...]) -> Recording:
         unknown = sorted(set(obj) - {"t", "markers", "hub"})
         if unknown:
             raise RecordingError(f"unknown keys {unknown}", field=", ".join(unknown))
@@ -300,14 +325,18 @@ class Recording:
         markers = obj["markers"]
         if not isinstance(markers, dict):
             raise RecordingError("must be an object of marker lists", field="markers")
-        unknown = sorted(set(markers) - {"wrist", "club", "shoulder"})
+        unknown = sorted(set(markers) - set(MARKERS))
         if unknown:
             raise RecordingError(f"unknown markers {unknown}", field=", ".join(unknown))
-        for name in ("wrist", "club"):
+        for name in required:
             if name not in markers:
                 raise RecordingError("missing marker", field=name)
         return cls.from_markers_3d(
-            obj["t"], markers["wrist"], markers["club"], markers.get("shoulder"), obj.get("hub")
+            obj["t"],
+            markers.get("wrist"),
+            markers.get("club"),
+            markers.get("shoulder"),
+            obj.get("hub"),
         )
 
     def to_json(self) -> dict:
@@ -320,15 +349,11 @@ class Recording:
         return out
 
     def _columns(self) -> dict[str, np.ndarray]:
-        columns = {
-            "t": self.t,
-            "wrist_y": self.wrist[:, 0],
-            "wrist_z": self.wrist[:, 1],
-            "club_y": self.club[:, 0],
-            "club_z": self.club[:, 1],
-        }
-        if self.shoulder is not None:
-            columns |= {"shoulder_y": self.shoulder[:, 0], "shoulder_z": self.shoulder[:, 1]}
+        columns = {"t": self.t}
+        for name in ("wrist", "club", "shoulder"):
+            points = getattr(self, name)
+            if points is not None:
+                columns |= {f"{name}_y": points[:, 0], f"{name}_z": points[:, 1]}
         return columns
 
     # -- 3-D markers ----------------------------------------------------------------------
@@ -353,12 +378,13 @@ class Recording:
         least-squares circle fit, which is accurate for the ~90 deg arc of a downswing.
         """
         t = _as_points(t, "t", 0)
+        given = {"wrist": wrist, "club": club, "shoulder": shoulder}
         pts = {
-            "wrist": _as_points(wrist, "wrist", 3, len(t)),
-            "club": _as_points(club, "club", 3, len(t)),
+            name: _as_points(values, name, 3, len(t))
+            for name, values in given.items()
+            if values is not None
         }
-        if shoulder is not None:
-            pts["shoulder"] = _as_points(shoulder, "shoulder", 3, len(t))
+        _check_markers(tuple(name for name in MARKERS if name in pts))
         if len(t) < MIN_SAMPLES:
             raise RecordingError(
                 f"{len(t)} samples, fewer than the {MIN_SAMPLES} needed", field="t"
@@ -392,22 +418,18 @@ class Recording:
             raise RecordingError("needed to place n0 when there is no shoulder marker", field="hub")
         return cls(
             t=t,
-            wrist=plane["wrist"] - origin,
-            club=plane["club"] - origin,
-            shoulder=plane["shoulder"] - origin if "shoulder" in plane else None,
+            **{name: plane[name] - origin if name in plane else None for name in MARKERS},
             phi=phi,
             plane_residual_mm=residual_mm,
         )
 
 
 def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
-    """(n, 2) wrist, club and shoulder arrays from their _y and _z columns."""
-    pair = {
-        name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
-        for name in ("wrist", "club", "shoulder")
-        if f"{name}_y" in col
+    """(n, 2) wrist, club and shoulder arrays from their _y and _z columns (None if absent)."""
+    return {
+        name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]]) if f"{name}_y" in col else None
+        for name in MARKERS
     }
-    return {"shoulder": None} | pair
 
 
 def _circle_centre(p: np.ndarray) -> np.ndarray:
@@ -421,21 +443,37 @@ def _circle_centre(p: np.ndarray) -> np.ndarray:
     return np.array([cy, cz])
 
 
-def _check_header(names: list[str]) -> tuple[str, ...]:
-    """The recognised columns present; raise on missing, unknown, duplicate or half pairs."""
+def _check_header(names: list[str], required: tuple[str, ...]) -> tuple[str, ...]:
+    """The recognised columns present (``t`` first); raise on missing, unknown, duplicate or
+    half pairs, or a required marker's pair missing."""
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise RecordingError(f"duplicate columns {duplicates}", field=", ".join(duplicates))
-    unknown = [n for n in names if n not in COLUMNS + SHOULDER_COLUMNS]
+    pairs = {m: (f"{m}_y", f"{m}_z") for m in MARKERS}
+    unknown = [n for n in names if n != "t" and not any(n in p for p in pairs.values())]
     if unknown:
         raise RecordingError(f"unknown columns {unknown}", field=", ".join(unknown))
-    for name in COLUMNS:
-        if name not in names:
-            raise RecordingError("missing column", field=name)
-    half = [n for n in SHOULDER_COLUMNS if n not in names]
-    if len(half) == 1:
-        raise RecordingError("shoulder columns come as a pair", field=half[0])
-    return COLUMNS + (SHOULDER_COLUMNS if not half else ())
+    if "t" not in names:
+        raise RecordingError("missing column", field="t")
+    columns = ["t"]
+    for marker in ("wrist", "club", "shoulder"):
+        half = [n for n in pairs[marker] if n not in names]
+        if marker in required and half:
+            raise RecordingError("missing column", field=half[0])
+        if len(half) == 1:
+            raise RecordingError(f"{marker} columns come as a pair", field=half[0])
+        if not half:
+            columns += pairs[marker]
+    return tuple(columns)
+
+
+def _check_markers(present: tuple[str, ...]) -> None:
+    """A recording holds a full swing (wrist, club), an elementary one (shoulder and wrist, or
+    the shoulder alone): a club marker means nothing without the wrist it hangs from."""
+    if "club" in present and "wrist" not in present:
+        raise RecordingError("a club marker needs the wrist marker", field="wrist")
+    if not present:
+        raise RecordingError("no marker recorded (need shoulder, wrist or club)", field="wrist")
 
 
 def _check_time(t: np.ndarray) -> None:
@@ -462,17 +500,23 @@ def _check_time(t: np.ndarray) -> None:
 
 def _check_segments(pts: dict[str, np.ndarray]) -> None:
     """Every segment length within human bounds at every sample, and rigid segments rigid."""
-    wrist = pts["wrist"]
-    segments = [
-        ("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True),
-        ("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False),
-    ]
+    segments = []
+    if "wrist" in pts:
+        wrist = pts["wrist"]
+        if "club" in pts:
+            segments.append(
+                ("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True)
+            )
+        segments.append(("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False))
     if "shoulder" in pts:
         shoulder = pts["shoulder"]
-        segments += [
-            ("wrist", "shoulder-to-wrist distance", wrist - shoulder, ARM_LENGTH, True),
-            ("shoulder", "n0-to-shoulder distance", shoulder, (0.0, HUB_SHOULDER_MAX), False),
-        ]
+        if "wrist" in pts:
+            segments.append(
+                ("wrist", "shoulder-to-wrist distance", pts["wrist"] - shoulder, ARM_LENGTH, True)
+            )
+        segments.append(
+            ("shoulder", "n0-to-shoulder distance", shoulder, (0.0, HUB_SHOULDER_MAX), False)
+        )
     for name, what, v, (lo, hi), rigid in segments:
         length = np.hypot(v[:, 0], v[:, 1])
         bad = np.flatnonzero((length < lo) | (length > hi))

@@ -487,3 +487,58 @@ def test_angles_rebuild_positions(rec):
     for theta, v in ((arm, rec.wrist), (club, rec.club - rec.wrist)):
         unit = v / np.linalg.norm(v, axis=1, keepdims=True)
         np.testing.assert_allclose(direction(theta), unit, rtol=0, atol=1e-12)
+
+
+# -- elementary swings: no club, or the shoulder alone ------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("markers", "header"),
+    [
+        (("shoulder",), "t,shoulder_y,shoulder_z"),
+        (("shoulder", "wrist"), "t,wrist_y,wrist_z,shoulder_y,shoulder_z"),
+    ],
+)
+def test_elementary_recordings_round_trip(markers, header):
+    full = swing()
+    rec = Recording(
+        t=full.t,
+        wrist=full.wrist if "wrist" in markers else None,
+        club=None,
+        shoulder=full.shoulder,
+    )
+    assert rec.markers == markers
+    assert csv_rows(rec)[0] == header
+    back = Recording.from_csv(rec.to_csv(), markers=markers)
+    assert back.markers == markers and np.array_equal(back.shoulder, rec.shoulder)
+    back = Recording.from_json(json.dumps(rec.to_json()), markers=markers)
+    assert back.markers == markers
+    # Read as a full swing (the default), the missing club is named.
+    missing = "wrist" if len(markers) == 1 else "club"
+    raises(lambda: Recording.from_csv(rec.to_csv()), None, f"{missing}_y")
+    raises(lambda: rec.arm_club_angles(), None, missing)
+
+
+def test_club_without_wrist_or_no_marker_is_refused():
+    full = swing()
+    raises(lambda: Recording(t=full.t, wrist=None, club=full.club), None, "wrist")
+    raises(lambda: Recording(t=full.t, wrist=None, club=None), None, "wrist")
+    text = "t,club_y,club_z\n" + "".join(f"{0.01 * i},0.5,-1.0\n" for i in range(10))
+    raises(lambda: Recording.from_csv(text, markers=()), None, "wrist")
+
+
+def test_elementary_3d_markers():
+    full = swing()
+    lab = np.column_stack([full.shoulder[:, 0], np.zeros(full.n), full.shoulder[:, 1]])
+    rec = Recording.from_json({"t": full.t.tolist(), "markers": {"shoulder": lab.tolist()}}, ())
+    assert rec.markers == ("shoulder",)
+    assert np.allclose(rec.shoulder, full.shoulder, atol=1e-9)
+    raises(lambda: Recording.from_json({"t": [0.0], "markers": {"shoulder": []}}), None, "wrist")
+
+
+def test_a_full_swing_fit_refuses_an_elementary_recording():
+    from sim.fit import fit
+
+    full = swing()
+    rec = Recording(t=full.t, wrist=full.wrist, club=None, shoulder=full.shoulder)
+    raises(lambda: fit(rec), None, "club")
