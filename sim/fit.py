@@ -37,7 +37,7 @@ from sim.presets import (
     standard_man,
 )
 from sim.progress import CancelCheck, ProgressCallback, Tracker
-from sim.recording import Recording, RecordingError, plane_angle
+from sim.recording import FULL_SWING, Recording, RecordingError, plane_angle
 from sim.results import HistoryJSON, SearchResult
 from sim.simulate import history_to_json, simulate, simulate_batch
 from sim.trials import BudgetExpired, Evaluator, Space, monotone
@@ -177,7 +177,7 @@ class Residuals:
         self.target = shoulder_impact
         self.weight = shoulder_weight
         if self.positional:
-            parts = [recording.wrist, recording.club]
+            parts = list(recording.full_swing("a fit"))
             if recording.shoulder is not None:
                 parts.append(recording.shoulder)
             self.data = 1e3 * np.concatenate([p.ravel() for p in parts])
@@ -310,7 +310,8 @@ def first_frame_geometry(
 ) -> dict[str, float]:
     """Starting angles (and, for shoulder-arm-club, arm and club lengths z2, z5) measured from
     the recording's first frame, the swing being at rest there."""
-    wrist, club = recording.wrist[0], recording.club[0]
+    wrists, clubs = recording.full_swing("the first frame's geometry")
+    wrist, club = wrists[0], clubs[0]
     if "shoulders" not in model.bodies:
         arm, clubangle = recording.arm_club_angles()
         return {"theta_a0": float(arm[0]), "theta_w0": float(clubangle[0] - arm[0])}
@@ -353,6 +354,7 @@ def fit(
     t0 = time.monotonic()
     if not isinstance(recording, Recording):
         raise RecordingError(f"expected a Recording, got {type(recording).__name__}")
+    recording.require(FULL_SWING, "a fit")
     m = get_model(model)
     if m.name not in FREE:
         raise ParameterError(f"model {m.name!r} cannot be fitted (known: {', '.join(FREE)})")
