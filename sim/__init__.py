@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from sim.simulate import BatchResult, SwingResult, simulate, simulate_batch
     from sim.studies import run_study
     from sim.synth import synthesize
+    from sim.version import __version__
     from sim.warmup import warm_up
 
 #: Public name -> the module that defines it.
@@ -60,6 +61,7 @@ _EXPORTS = {
     "run_study": "sim.studies",
     "synthesize": "sim.synth",
     "warm_up": "sim.warmup",
+    "__version__": "sim.version",
 }
 
 __all__ = [
@@ -75,6 +77,7 @@ __all__ = [
     "Recording",
     "RecordingError",
     "SwingResult",
+    "__version__",
     "finite",
     "fit",
     "get_model",

@@ -12,9 +12,9 @@ from typing import Annotated
 
 import typer
 
+import sim
 from sim.cli import catalogue, identify, improve, release, swings
 from sim.cli.common import Typer
-from sim.version import __version__
 
 app = Typer(
     no_args_is_help=True,
@@ -38,7 +38,7 @@ for command in COMMANDS:
 
 def _print_version(value: bool) -> None:
     if value:
-        typer.echo(f"downswing {__version__}")
+        typer.echo(f"downswing {sim.__version__}")
         raise typer.Exit
 
 
