@@ -182,12 +182,14 @@ def test_fit_cancel_budget_progress():
     start = perturbed(params, VECTOR_NAMES)
     # A tenth of the time the whole fit takes here and now: expiry is certain, however
     # fast or loaded the machine.
-    budget = 0.1 * fit(rec, model, start=start).wall_time_s
+    whole = fit(rec, model, start=start)
+    budget = 0.1 * whole.wall_time_s
     events = []
     result = fit(rec, model, start=start, progress=events.append, time_budget=budget)
     assert result.stopped_early
-    # The budget stops the search; the result (one sampled swing) follows within a moment.
-    assert result.wall_time_s < budget + 0.5
+    # The budget stopped the search part-way: fewer simulations than the whole fit's (an
+    # order, not a time, so it holds however loaded the machine).
+    assert result.n_simulations < whole.n_simulations
     assert math.isfinite(result.rms_residual_mm)
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0

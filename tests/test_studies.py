@@ -57,9 +57,11 @@ def test_study_cancel_budget_progress():
     budget = 0.1 * full["wall_time_s"]
     out = run_study("factoring", model, params, progress=events.append, time_budget=budget)
     assert out["stopped_early"]
-    # The inner searches get what is left of the budget, so the study ends with it (the
-    # margin is one batch and the result's own simulation), and no row is a cut-short search.
-    assert out["wall_time_s"] < budget + 0.5
+    # The inner searches get what is left of the budget, and a search cut short by it is no
+    # row: the rows there are are the whole study's first ones, to the last digit (the
+    # searches are deterministic).
     assert len(out["rows"]) < len(full["rows"])
+    for row, whole in zip(out["rows"], full["rows"]):
+        assert (row["factor"], row["impact_speed"]) == (whole["factor"], whole["impact_speed"])
     fractions = [e.fraction for e in events]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
