@@ -2,8 +2,13 @@
 
 The static checks read the AST of every module of ``sim``, ``app`` and ``worker``: every
 ``import`` counts, at module level or inside a function (a lazy import is still a dependency),
-except those under ``if TYPE_CHECKING:``, which never run.  The runtime checks import in a
-fresh interpreter, so that what this test session has loaded plays no part.
+except those under ``if TYPE_CHECKING:``, which never run; importing a module from outside its
+package also runs the package's ``__init__``, and counts as importing it.  The runtime checks
+import in a fresh interpreter, so that what this test session has loaded plays no part.
+
+Holding ``app`` and ``worker`` to the same rules is one line: add them to ACYCLIC (today that
+finds ``app.viewer`` → ``app.dashboard`` → ``app.dashboard.routes`` → ``app.viewer``), and
+``"app": ("worker",)`` to FORBIDDEN (``app.main`` imports ``worker.celery_app``).
 """
 
 from __future__ import annotations
@@ -85,10 +90,27 @@ def imported(name: str, path: Path, type_checking: bool = False) -> set[str]:
     return out
 
 
+def with_packages(importer: str, targets: set[str]) -> set[str]:
+    """``targets`` and the packages whose ``__init__`` importing them runs: importing
+    ``app.dashboard.data`` from ``app.viewer`` runs ``app/dashboard/__init__.py`` first.  A
+    package's own modules are not charged with it (a package that imports its modules, which
+    import each other, is the usual shape, not a cycle)."""
+    out = set(targets)
+    for target in targets:
+        parts = target.split(".")
+        for i in range(1, len(parts)):
+            package = ".".join(parts[:i])
+            if package in MODULES and not (
+                importer == package or importer.startswith(package + ".")
+            ):
+                out.add(package)
+    return out
+
+
 def graph() -> dict[str, set[str]]:
     """First-party import graph: module -> the first-party modules it imports."""
     return {
-        name: {m for m in imported(name, path) if m in MODULES} - {name}
+        name: {m for m in with_packages(name, imported(name, path)) if m in MODULES} - {name}
         for name, path in MODULES.items()
     }
 
@@ -132,6 +154,24 @@ def test_cycle_finder_finds_a_cycle() -> None:
     """The check itself can fail: a → b → c → a is found, a tree is not."""
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []
+
+
+def test_a_cycle_through_a_package_init_is_found() -> None:
+    """a.x imports b.y, so b/__init__ runs first, and it imports b.z, which imports a.x: a cycle,
+    though no two modules name each other.  b's own modules importing b.z is no cycle."""
+    names = ("a", "a.x", "b", "b.y", "b.z")
+    direct = {"a": set(), "a.x": {"b.y"}, "b": {"b.z"}, "b.y": {"b.z"}, "b.z": {"a.x"}}
+    saved = dict(MODULES)
+    MODULES.clear()
+    MODULES.update(dict.fromkeys(names, ROOT))
+    try:
+        edges = {m: with_packages(m, t) for m, t in direct.items()}
+    finally:
+        MODULES.clear()
+        MODULES.update(saved)
+    assert edges["a.x"] == {"b.y", "b"} and edges["b.y"] == {"b.z"}
+    assert cycles(edges) == [["a.x", "b", "b.y", "b.z"]]
+    assert cycles({**edges, "b.z": set()}) == []
 
 
 def test_import_resolution() -> None:
