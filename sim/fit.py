@@ -14,6 +14,14 @@ parameters first, then all — with restarts over the arm-torque rate τ_a1, who
 several minima (a global scan of τ_a1 in one batch picks the restarts).  Every residual
 evaluation is one simulation; every central-difference Jacobian is one batch of 2n.
 Uncertainties: σ = √diag((JᵀJ)⁻¹) s, s² = Σ r²/(m − n), at the solution.
+
+Gaps (samples where a marker was not seen, NaN in the recording) are left out of the residuals.
+With ``t_top_window`` > 0 the model's t = 0 (the top of the backswing, where the model starts at
+rest) is a free parameter ``t_top`` on the recording's clock, within ± the window: a top found in
+noisy capture data is uncertain by several milliseconds, and a model started at the wrong
+instant must reach the ball early or late (3 ms off raises the residual RMS by 20 % on a
+240 Hz recording).  Model times are t − t_top; samples before the model's start compare with
+its starting position, at rest.
 """
 
 from __future__ import annotations
@@ -118,6 +126,10 @@ MISSING_RESIDUAL = 1.0e3
 T_POST = 0.05
 #: Spacing of the reported torque and position history, s.
 HISTORY_SAMPLE = 0.005
+#: The fitted origin's name and typical size (s), and the widest window allowed (s).
+T_TOP = "t_top"
+T_TOP_SCALE = 0.005
+MAX_T_TOP_WINDOW = 0.1
 
 
 @dataclass
@@ -131,7 +143,7 @@ class FitResult:
     uncertainties: dict[str, float | None]
     poorly_identified: list[str]
     rms_residual_mm: float
-    residuals_mm: dict[str, list[float]]
+    residuals_mm: dict[str, list[float | None]]
     impact_speed: float
     impact_time: float
     shoulder_impact: dict[str, float] | None
@@ -142,6 +154,8 @@ class FitResult:
     wall_time_s: float
     stopped_early: bool = False
     stages: list[dict[str, Any]] = field(default_factory=list)
+    t_top: float = 0.0
+    dropped_samples: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (docs/sim-api.md); an unbounded σ is None."""
@@ -161,6 +175,8 @@ class FitResult:
             "stopped_early": self.stopped_early,
             "cost": self.cost,
             "stages": self.stages,
+            "t_top": self.t_top,
+            "dropped_samples": self.dropped_samples,
         }
         if self.shoulder_impact is not None:
             out["shoulder_impact"] = self.shoulder_impact
@@ -188,7 +204,8 @@ class Residuals:
 
     shoulder-arm-club: wrist, club-face (and shoulder) coordinates in mm, then the shoulder-angle
     constraint row w (θ_s(impact) − θ_s*).  Arm-club models: arm angle (n0 → wrist) and club angle
-    (wrist → face centre) in mrad, the section 2(c) cost.
+    (wrist → face centre) in mrad, the section 2(c) cost.  Gaps in the recording have no
+    residual.  A ``t_top`` column in X shifts the model's clock: it is sampled at t − t_top.
     """
 
     def __init__(
@@ -207,9 +224,27 @@ class Residuals:
         else:
             arm, club = recording.arm_club_angles()
             self.data = 1e3 * np.concatenate([arm, club])
+        self.t = np.asarray(recording.t)
+        self.seen = np.isfinite(self.data)
+        self.data = self.data[self.seen]
+        self.size = self.data.size + int(self.positional)
 
     def __call__(self, names: tuple[str, ...], X: np.ndarray) -> np.ndarray:
-        batch = self.ev.run(names, X)
+        if T_TOP not in names:
+            return self._run(names, X, None)
+        i = names.index(T_TOP)
+        model_names = names[:i] + names[i + 1 :]
+        shift = X[:, i]
+        rest = np.delete(X, i, axis=1)
+        out = np.empty((X.shape[0], self.size))
+        # Trials share a clock wherever they share t_top (a Jacobian has three clocks).
+        for s in np.unique(shift):
+            rows = shift == s
+            out[rows] = self._run(model_names, rest[rows], self.t - s)
+        return out
+
+    def _run(self, names: tuple[str, ...], X: np.ndarray, t: np.ndarray | None) -> np.ndarray:
+        batch = self.ev.run(names, X, t)
         pos = batch.positions()
         k = X.shape[0]
         if self.positional:
@@ -217,14 +252,14 @@ class Residuals:
             if self.rec.shoulder is not None:
                 parts.append(pos["shoulder"])
             model = 1e3 * np.concatenate([p.reshape(k, -1) for p in parts], axis=1)
-            r = model - self.data
+            r = model[:, self.seen] - self.data
             miss = self.weight * (batch.impact_angles()[:, 0] - self.target)
             r = np.column_stack([r, miss])
         else:
             arm = _angle(pos["wrist"])
             club = _angle(pos["head"] - pos["wrist"])
             model = 1e3 * np.concatenate([arm, club], axis=1)
-            r = 1e3 * _wrap((model - self.data) * 1e-3)
+            r = 1e3 * _wrap((model[:, self.seen] - self.data) * 1e-3)
         return np.where(np.isfinite(r), r, MISSING_RESIDUAL)
 
 
@@ -329,14 +364,15 @@ def first_frame_geometry(
     model: Model, params: Mapping[str, float], recording: Recording
 ) -> dict[str, float]:
     """Starting angles (and, for shoulder-arm-club, arm and club lengths z2, z5) measured from
-    the recording's first frame, the swing being at rest there."""
-    wrist, club = recording.wrist[0], recording.club[0]
+    the recording's first frame without gaps, the swing being at rest there."""
+    first = int(np.flatnonzero(~recording.dropped)[0])
+    wrist, club = recording.wrist[first], recording.club[first]
     if "shoulders" not in model.bodies:
         arm, clubangle = recording.arm_club_angles()
-        return {"theta_a0": float(arm[0]), "theta_w0": float(clubangle[0] - arm[0])}
+        return {"theta_a0": float(arm[first]), "theta_w0": float(clubangle[first] - arm[first])}
     th_s = params.get("theta_s0", model.parameters["theta_s0"].default)
     if recording.shoulder is not None:
-        shoulder = recording.shoulder[0]
+        shoulder = recording.shoulder[first]
     else:
         shoulder = params["y1"] * np.array([math.cos(th_s), math.sin(th_s)])
     arm_v, club_v = wrist - shoulder, club - wrist
@@ -359,6 +395,7 @@ def fit(
     seed: int = 0,
     shoulder_impact: float = SHOULDER_IMPACT,
     shoulder_weight: float = SHOULDER_WEIGHT,
+    t_top_window: float = 0.0,
 ) -> FitResult:
     """Fit ``model`` to ``recording`` (docs/sim-api.md).
 
@@ -366,8 +403,10 @@ def fit(
     :func:`default_start`).  The staged fit also tries the geometry measured from the first frame
     and keeps whichever start the data prefer.  ``seed`` orders ties among restarts (the fit is
     deterministic).  ``shoulder_impact`` θ_s* (rad) and ``shoulder_weight`` w (mm/rad): the
-    constraint term (shoulder-arm-club).  On budget expiry the best fit so far is returned with
-    ``stopped_early``; cancelling raises :class:`sim.progress.Cancelled`.
+    constraint term (shoulder-arm-club).  ``t_top_window`` (s): when positive, the model's
+    t = 0 is fitted as ``t_top`` within ± the window about the recording's t = 0 (see the
+    module); 0 takes the recording's t = 0 as the top.  On budget expiry the best fit so far is
+    returned with ``stopped_early``; cancelling raises :class:`sim.progress.Cancelled`.
     """
     t0 = time.monotonic()
     if not isinstance(recording, Recording):
@@ -379,14 +418,21 @@ def fit(
     base = {**default_start(m.name, recording), **(start or {})}
     table = m.table(base, 1)  # validates, fills defaults
     held = {k: float(v[0]) for k, v in table.items() if k not in m.limits or k in base}
-    full = Space.of(FREE[m.name], ARM_CLUB_RANGES if m.name != "shoulder-arm-club" else RANGES)
+    if not (0.0 <= t_top_window <= MAX_T_TOP_WINDOW):
+        raise ParameterError(f"t_top_window {t_top_window!r} s is outside 0-{MAX_T_TOP_WINDOW:g} s")
+    ranges = dict(ARM_CLUB_RANGES if m.name != "shoulder-arm-club" else RANGES)
+    names = FREE[m.name]
+    if t_top_window > 0.0:
+        names += (T_TOP,)
+        ranges[T_TOP] = (-t_top_window, t_top_window, T_TOP_SCALE)
+    full = Space.of(names, ranges)
     ev = Evaluator(m, held, tracker, t_samples=np.asarray(recording.t), t_post=T_POST)
     res = Residuals(ev, recording, shoulder_impact, shoulder_weight)
     stages: list[dict[str, Any]] = []
     stopped = False
 
-    x_start = full.vector(held)
-    measured = full.vector({**held, **first_frame_geometry(m, held, recording)})
+    x_start = full.vector({T_TOP: 0.0, **held})
+    measured = full.vector({T_TOP: 0.0, **held, **first_frame_geometry(m, held, recording)})
     x_best, cost_best = x_start, math.inf
     try:
         ev.fraction, ev.message = 0.0, "choosing the start"
@@ -398,7 +444,7 @@ def fit(
         tracker.report(0.02, "start chosen", cost_best)
 
         # Stage 1: the well-determined parameters, the others held at the start.
-        first = full.subspace(FIRST_STAGE[m.name])
+        first = full.subspace(FIRST_STAGE[m.name] + names[len(FREE[m.name]) :])
         ev.fraction, ev.message = 0.05, "stage 1: strengths, geometry, starting angles"
         p1 = _Problem(res, first, x_best, full)
         x1, c1 = _least_squares(p1, first.vector(dict(zip(full.names, x_best))), FIRST_NFEV)
@@ -478,7 +524,7 @@ def _uncertainties(
     except BudgetExpired:
         # No batch is left in the budget for a Jacobian; σ unknown rather than invented.
         return dict.fromkeys(space.names), list(space.names)
-    n_data = res.data.size
+    n_data = res.data.size  # the samples seen: gaps carry no information
     s2 = float(r[:n_data] @ r[:n_data]) / max(1, n_data - len(space.names))
     Js = J * space.scale[None, :]
     # A parameter that moves no residual at all (a switch time after the last sample, a slope
@@ -512,19 +558,24 @@ def _result(
     rec: Recording,
 ) -> FitResult:
     params = ev.params(space.names, x)
+    t_top = params.pop(T_TOP, 0.0)
     swing = simulate(m, params, sample=HISTORY_SAMPLE)
-    at_rec = simulate_batch(m, params, 1, t_samples=np.asarray(rec.t), t_post=T_POST)
+    at_rec = simulate_batch(m, params, 1, t_samples=np.asarray(rec.t) - t_top, t_post=T_POST)
     ev.n_simulations += 3
     pos = at_rec.positions()
+    fitted = at_rec.history(0)
+    fitted["t"] = np.asarray(rec.t)
     markers = {"wrist": ("wrist", rec.wrist), "club": ("head", rec.club)}
     if rec.shoulder is not None:
         markers["shoulder"] = ("shoulder", rec.shoulder)
-    residuals: dict[str, list[float]] = {"t": [float(t) for t in rec.t]}
+    residuals: dict[str, list[float | None]] = {"t": [float(t) for t in rec.t]}
     squares = []
     for key, (point, data) in markers.items():
         d = 1e3 * (pos[point][0] - data)
         squares.append(d.ravel() ** 2)
-        residuals[key] = [round(float(v), 4) for v in np.hypot(d[:, 0], d[:, 1])]
+        residuals[key] = [
+            None if math.isnan(v) else round(float(v), 4) for v in np.hypot(d[:, 0], d[:, 1])
+        ]
     rms = float(math.sqrt(np.nanmean(np.concatenate(squares))))
     shoulder = None
     if res.positional:
@@ -536,7 +587,7 @@ def _result(
     return FitResult(
         model=m.name,
         parameters=params,
-        free=space.names,
+        free=tuple(n for n in space.names if n != T_TOP),
         uncertainties=sig,
         poorly_identified=poor,
         rms_residual_mm=rms,
@@ -545,10 +596,12 @@ def _result(
         impact_time=swing.impact_time,
         shoulder_impact=shoulder,
         history=history_to_json(swing.history),
-        fitted=history_to_json(at_rec.history(0)),
+        fitted=history_to_json(fitted),
         cost=cost,
         n_simulations=ev.n_simulations,
         wall_time_s=time.monotonic() - t0,
         stopped_early=stopped,
         stages=stages,
+        t_top=t_top,
+        dropped_samples=int(rec.dropped.sum()),
     )

@@ -7,6 +7,10 @@ origin n0 (Sharp's hub, at the base of the neck), ``y`` horizontal toward the ta
 plane is fitted here) and validated on construction so that nothing downstream meets a
 recording no golfer could have produced.
 
+A marker not seen in a sample is a gap: NaN in both of its coordinates (an empty pair of
+cells in CSV, ``null`` in JSON).  Gaps are allowed within the rules of :mod:`sim.gaps`; a fit
+drops them from its residuals.
+
 Angle convention (shared by the whole project): a direction at angle θ is
 ``(sin θ, -cos θ)`` in (y, z); θ = 0 hangs straight down and θ grows in the downswing sense.
 """
@@ -19,6 +23,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+
+from sim.gaps import gap_problem, missing
 
 MAX_SAMPLES = 100_000
 MIN_SAMPLES = 8
@@ -74,9 +80,13 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _check_finite(a: np.ndarray, names: tuple[str, ...] | str) -> None:
-    """Raise naming the first non-finite value; ``names`` per column or one for the array."""
+def _check_finite(a: np.ndarray, names: tuple[str, ...] | str, gaps: bool = False) -> None:
+    """Raise naming the first non-finite value; ``names`` per column or one for the array.
+
+    With ``gaps`` a row that is NaN throughout is a gap, not an error."""
     bad = ~np.isfinite(a)
+    if gaps and a.ndim == 2:
+        bad &= ~np.isnan(a).all(axis=1, keepdims=True)
     if bad.any():
         index = np.argwhere(bad)[0]
         name = names if isinstance(names, str) else names[index[1]]
@@ -95,11 +105,17 @@ def _is_number(v: Any) -> bool:
 
 
 def _as_points(
-    values: Any, name: str, width: int, n: int | None = None, columns: tuple[str, ...] | None = None
+    values: Any,
+    name: str,
+    width: int,
+    n: int | None = None,
+    columns: tuple[str, ...] | None = None,
+    gaps: bool = False,
 ) -> np.ndarray:
     """Convert JSON/array data to an (n, width) float array, or (n,) when width is 0.
 
-    ``n`` is the length required (that of ``t``); ``columns`` name the columns in errors.
+    ``n`` is the length required (that of ``t``); ``columns`` name the columns in errors;
+    ``gaps`` admits rows that are NaN throughout (gaps).
     """
     try:
         a = np.asarray(values)
@@ -129,7 +145,7 @@ def _as_points(
             f"{len(a)} samples where t has {n}", row=min(len(a), n) + 1, field=name
         )
     a = a.astype(np.float64)
-    _check_finite(a if width else a[:, None], columns or name)
+    _check_finite(a if width else a[:, None], columns or name, gaps)
     return a
 
 
@@ -146,6 +162,7 @@ class Recording:
     in m of the wrist joint and the club-face centre relative to n0; ``shoulder`` (n, 2) the
     lead shoulder joint or None; ``phi`` the plane's inclination to the vertical (rad) and
     ``plane_residual_mm`` the RMS out-of-plane residual (mm), both set only by a 3-D fit.
+    A marker's rows may be NaN where it was not seen (gaps, within :mod:`sim.gaps`'s rules).
     Arrays are read-only float64.  Construction validates; errors are :class:`RecordingError`.
     """
 
@@ -164,10 +181,13 @@ class Recording:
             arrays["shoulder"] = self.shoulder
         pts = {}
         for name, values in arrays.items():
-            pts[name] = _as_points(values, name, 2, n, (f"{name}_y", f"{name}_z"))
+            pts[name] = _as_points(values, name, 2, n, (f"{name}_y", f"{name}_z"), gaps=True)
         if n < MIN_SAMPLES:
             raise RecordingError(f"{n} samples, fewer than the {MIN_SAMPLES} needed", field="t")
         _check_time(t)
+        gap = gap_problem(t, pts)
+        if gap is not None:
+            raise RecordingError(gap.problem, row=gap.first + 1, field=gap.marker)
         _check_segments(pts)
         for name, hi in (("phi", math.pi / 2), ("plane_residual_mm", math.inf)):
             value = getattr(self, name)
@@ -191,6 +211,12 @@ class Recording:
         """Median sample spacing (s)."""
         return float(np.median(np.diff(self.t)))
 
+    @property
+    def dropped(self) -> np.ndarray:
+        """(n,) True at samples where some marker was not seen (gaps)."""
+        gap = missing(self.wrist) | missing(self.club)
+        return gap | missing(self.shoulder) if self.shoulder is not None else gap
+
     def with_noise(self, sigma_m: float, seed: int = 0) -> Recording:
         """A copy with independent Gaussian noise of ``sigma_m`` (m) on every coordinate."""
         rng = np.random.default_rng(seed)
@@ -212,11 +238,13 @@ class Recording:
         horizontally at the target) negative and a recording starting past the bottom
         positive; the first wrist cock (club - arm) lies in (-π, π], so Table 1's cocked club
         comes back as -2.792 - 2.242 = -5.034 rad.  Both are then unwrapped in time.
+        Gaps (NaN) stay gaps; the branches are those of the first sample seeing both markers.
         """
-        arm = np.unwrap(_angles(self.wrist))
-        club = np.unwrap(_angles(self.club - self.wrist))
-        arm -= 2.0 * np.pi * np.ceil((arm[0] - np.pi / 2) / (2.0 * np.pi))
-        club -= 2.0 * np.pi * np.ceil((club[0] - arm[0] - np.pi) / (2.0 * np.pi))
+        arm = _unwrap_seen(_angles(self.wrist))
+        club = _unwrap_seen(_angles(self.club - self.wrist))
+        first = int(np.flatnonzero(np.isfinite(club))[0])
+        arm -= 2.0 * np.pi * np.ceil((arm[first] - np.pi / 2) / (2.0 * np.pi))
+        club -= 2.0 * np.pi * np.ceil((club[first] - arm[first] - np.pi) / (2.0 * np.pi))
         return arm, club
 
     # -- CSV ------------------------------------------------------------------------------
@@ -234,6 +262,7 @@ class Recording:
         header = [h.strip() for h in lines[0].split(",")]
         columns = _check_header(header)
         values = np.empty((len(lines) - 1, len(header)))
+        empty = np.zeros(values.shape, dtype=bool)
         for r, line in enumerate(lines[1:], start=1):
             cells = line.split(",")
             if len(cells) != len(header):
@@ -242,6 +271,10 @@ class Recording:
                     f"{len(cells)} fields where the header has {len(header)}", row=r, field=missing
                 )
             for c, cell in enumerate(cells):
+                if not cell.strip():
+                    values[r - 1, c] = math.nan
+                    empty[r - 1, c] = True
+                    continue
                 try:
                     values[r - 1, c] = float(cell)
                 except ValueError:
@@ -249,14 +282,15 @@ class Recording:
                         f"{cell.strip()!r} is not a number", row=r, field=header[c]
                     ) from None
         col = {name: values[:, header.index(name)] for name in columns}
-        _check_finite(values, tuple(header))
+        _check_finite(np.where(empty, 0.0, values), tuple(header))
+        _check_empty_cells(empty, header)
         return cls(t=col["t"], **_pairs(col))
 
     def to_csv(self) -> str:
         """CSV with shortest round-trip (repr) floats: reading it back is exact."""
         columns = self._columns()
         rows = zip(*columns.values())
-        body = "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows)
+        body = "".join(",".join(_cell(v) for v in row) + "\n" for row in rows)
         return ",".join(columns) + "\n" + body
 
     # -- JSON -----------------------------------------------------------------------------
@@ -278,7 +312,7 @@ class Recording:
         scalars = ("phi", "plane_residual_mm")
         columns = _check_header([k for k in obj if k not in scalars])
         t = _as_points(obj["t"], "t", 0)
-        col = {name: _as_points(obj[name], name, 0, len(t)) for name in columns[1:]}
+        col = {name: _column_with_gaps(obj[name], name, len(t)) for name in columns[1:]}
         for name in scalars:
             value = obj.get(name)
             if value is not None and not _is_number(value):
@@ -311,9 +345,12 @@ class Recording:
         )
 
     def to_json(self) -> dict:
-        """The 2-D form: column names -> lists of floats, plus ``phi`` and
-        ``plane_residual_mm`` when a 3-D fit set them."""
-        out: dict[str, Any] = {name: v.tolist() for name, v in self._columns().items()}
+        """The 2-D form: column names -> lists of floats (``null`` in gaps), plus ``phi``
+        and ``plane_residual_mm`` when a 3-D fit set them."""
+        out: dict[str, Any] = {
+            name: [None if math.isnan(x) else x for x in v.tolist()]
+            for name, v in self._columns().items()
+        }
         for name in ("phi", "plane_residual_mm"):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
@@ -363,41 +400,113 @@ class Recording:
             raise RecordingError(
                 f"{len(t)} samples, fewer than the {MIN_SAMPLES} needed", field="t"
             )
-        every = np.concatenate(list(pts.values()))
-        centre = every.mean(axis=0)
-        normal = np.linalg.svd(every - centre, full_matrices=False)[2][2]
-        residual_mm = 1000.0 * float(np.sqrt(np.mean(((every - centre) @ normal) ** 2)))
-        phi = float(np.arctan2(abs(normal[2]), np.hypot(normal[0], normal[1])))
-
-        y_axis = np.array([-normal[1], normal[0], 0.0])  # vertical x normal: horizontal, in plane
-        if np.linalg.norm(y_axis) < 1e-9:
-            raise RecordingError("the markers lie in a horizontal plane", field="markers")
-        y_axis /= np.linalg.norm(y_axis)
-        if abs(y_axis[0]) < MAX_PLANE_YAW_COS:
-            raise RecordingError(
-                "the plane's horizontal is more than 45 deg from lab x (toward the target)",
-                field="markers",
-            )
-        y_axis *= np.sign(y_axis[0])
-        z_axis = np.cross(normal, y_axis)
-        z_axis *= 1.0 if z_axis[2] >= 0.0 else -1.0
-        basis = np.column_stack([y_axis, z_axis])
-        plane = {name: (p - centre) @ basis for name, p in pts.items()}
+        plane = swing_plane(np.concatenate(list(pts.values())))
+        projected = {name: plane.project(p) for name, p in pts.items()}
 
         if hub is not None:
-            origin = (_as_points([hub], "hub", 3)[0] - centre) @ basis
-        elif "shoulder" in plane:
-            origin = _circle_centre(plane["shoulder"])
+            origin = plane.project(_as_points([hub], "hub", 3)[0])
+        elif "shoulder" in projected:
+            origin = _circle_centre(projected["shoulder"])
         else:
             raise RecordingError("needed to place n0 when there is no shoulder marker", field="hub")
         return cls(
             t=t,
-            wrist=plane["wrist"] - origin,
-            club=plane["club"] - origin,
-            shoulder=plane["shoulder"] - origin if "shoulder" in plane else None,
-            phi=phi,
-            plane_residual_mm=residual_mm,
+            wrist=projected["wrist"] - origin,
+            club=projected["club"] - origin,
+            shoulder=projected["shoulder"] - origin if "shoulder" in projected else None,
+            phi=plane.phi,
+            plane_residual_mm=plane.residual_mm,
         )
+
+
+@dataclass(frozen=True, eq=False)
+class SwingPlane:
+    """The least-squares (SVD) plane of 3-D markers in lab m (x toward the target, z up).
+
+    ``centre`` the markers' centroid, ``normal`` the unit normal; in-plane axes ``y_axis``
+    (horizontal, signed toward lab +x) and ``z_axis`` (perpendicular to it, pointing up);
+    ``phi`` the inclination to the vertical (0 vertical, π/2 horizontal), ``residual_mm`` the
+    RMS distance of the markers from the plane (mm).
+    """
+
+    centre: np.ndarray
+    normal: np.ndarray
+    y_axis: np.ndarray
+    z_axis: np.ndarray
+    phi: float
+    residual_mm: float
+
+    def project(self, p: np.ndarray) -> np.ndarray:
+        """In-plane (y, z) of lab points (..., 3), relative to the centre (NaN stays NaN)."""
+        return np.asarray((p - self.centre) @ np.column_stack([self.y_axis, self.z_axis]))
+
+    def lift(self, yz: np.ndarray) -> np.ndarray:
+        """Lab points (..., 3) of in-plane (y, z) relative to the centre: the inverse of
+        :meth:`project` on the plane."""
+        return np.asarray(self.centre + yz[..., :1] * self.y_axis + yz[..., 1:] * self.z_axis)
+
+
+def swing_plane(every: np.ndarray) -> SwingPlane:
+    """The SVD plane of lab points (n, 3), m; raises if its horizontal is not toward lab x."""
+    centre = every.mean(axis=0)
+    normal = np.linalg.svd(every - centre, full_matrices=False)[2][2]
+    residual_mm = 1000.0 * float(np.sqrt(np.mean(((every - centre) @ normal) ** 2)))
+    phi = float(np.arctan2(abs(normal[2]), np.hypot(normal[0], normal[1])))
+
+    y_axis = np.array([-normal[1], normal[0], 0.0])  # vertical x normal: horizontal, in plane
+    if np.linalg.norm(y_axis) < 1e-9:
+        raise RecordingError("the markers lie in a horizontal plane", field="markers")
+    y_axis /= np.linalg.norm(y_axis)
+    if abs(y_axis[0]) < MAX_PLANE_YAW_COS:
+        raise RecordingError(
+            "the plane's horizontal is more than 45 deg from lab x (toward the target)",
+            field="markers",
+        )
+    y_axis *= np.sign(y_axis[0])
+    z_axis = np.cross(normal, y_axis)
+    z_axis *= 1.0 if z_axis[2] >= 0.0 else -1.0
+    return SwingPlane(centre, normal, y_axis, z_axis, phi, residual_mm)
+
+
+def _unwrap_seen(a: np.ndarray) -> np.ndarray:
+    """np.unwrap over the finite entries, NaN left in place."""
+    out = np.full_like(a, np.nan)
+    seen = np.isfinite(a)
+    out[seen] = np.unwrap(a[seen])
+    return out
+
+
+def _cell(v: float) -> str:
+    """A CSV cell: shortest round-trip float, empty in a gap."""
+    return "" if math.isnan(v) else repr(float(v))
+
+
+def _check_empty_cells(empty: np.ndarray, header: list[str]) -> None:
+    """Empty cells mark gaps: both coordinates of a marker, never a time."""
+    for c, name in enumerate(header):
+        partner = {"_y": "_z", "_z": "_y"}.get(name[-2:])
+        rows = np.flatnonzero(empty[:, c])
+        if not rows.size:
+            continue
+        if partner is None:
+            raise RecordingError("empty cell", row=int(rows[0]) + 1, field=name)
+        other = empty[:, header.index(name[:-2] + partner)]
+        half = rows[~other[rows]]
+        if half.size:
+            raise RecordingError(
+                f"empty cell beside a value in {name[:-2] + partner} (a gap empties both)",
+                row=int(half[0]) + 1,
+                field=name,
+            )
+
+
+def _column_with_gaps(values: Any, name: str, n: int) -> np.ndarray:
+    """A JSON coordinate column: numbers, ``null`` in gaps (NaN stays an error)."""
+    if not isinstance(values, list):
+        return _as_points(values, name, 0, n)
+    a = _as_points([0.0 if v is None else v for v in values], name, 0, n)
+    a[[v is None for v in values]] = math.nan
+    return a
 
 
 def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
@@ -482,9 +591,9 @@ def _check_segments(pts: dict[str, np.ndarray]) -> None:
                 row=int(bad[0]) + 1,
                 field=name,
             )
-        median = np.median(length)
-        if rigid and length.max() - length.min() > RIGIDITY_TOLERANCE * median:
-            i = int(np.argmax(np.abs(length - median)))
+        median = np.nanmedian(length)
+        if rigid and np.nanmax(length) - np.nanmin(length) > RIGIDITY_TOLERANCE * median:
+            i = int(np.nanargmax(np.abs(length - median)))
             raise RecordingError(
                 f"{what} {length[i]:.4g} m against a median {median:.4g} m: the segment "
                 f"varies by more than {RIGIDITY_TOLERANCE:.0%}, not a rigid body",

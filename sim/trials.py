@@ -90,8 +90,11 @@ class Evaluator:
             table[name] = X[:, i]
         return table
 
-    def run(self, names: Sequence[str], X: np.ndarray) -> BatchResult:
-        """One batch: the K rows of X (K, len(names)) as parameter sets."""
+    def run(
+        self, names: Sequence[str], X: np.ndarray, t_samples: np.ndarray | None = None
+    ) -> BatchResult:
+        """One batch: the K rows of X (K, len(names)) as parameter sets, sampled at
+        ``t_samples`` (default: the evaluator's)."""
         if self.tracker.expired:
             raise BudgetExpired
         self.tracker.report(self.fraction, self.message)
@@ -101,7 +104,7 @@ class Evaluator:
             self.model,
             self.table(names, X),
             X.shape[0],
-            t_samples=self.t_samples,
+            t_samples=self.t_samples if t_samples is None else t_samples,
             t_post=self.t_post,
         )
 
