@@ -97,6 +97,7 @@ class MarkerData:
         """The capture as a C3D file (floating-point, Intel), written by the ``c3d`` library:
         positions in ``units``, missing markers flagged invalid (residual −1)."""
         import io
+        import warnings
 
         import c3d
 
@@ -113,5 +114,14 @@ class MarkerData:
             frames.append((block, empty))
         writer.add_frames(frames)
         buffer = io.BytesIO()
-        writer.write(buffer)
+        with warnings.catch_warnings():
+            # "No analog data found": true, and nothing to warn a writer about.
+            warnings.simplefilter("ignore")
+            writer.write(buffer)
         return buffer.getvalue()
+
+    def to_trc(self, name: str = "capture.trc", units: str = "mm") -> str:
+        """The capture as a TRC file (see :func:`sim.capture.trc.write_trc`)."""
+        from sim.capture.trc import write_trc
+
+        return write_trc(self, name, units)

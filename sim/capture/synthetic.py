@@ -63,9 +63,11 @@ class Truth:
     dropped: Mapping[str, np.ndarray]
 
 
-def _clock(impact_time: float, rate: float, extra_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Capture times and the model time shown at each: address, backswing, pause, downswing,
-    follow-through, finish."""
+def _clock(
+    impact_time: float, rate: float, extra_s: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Capture times, the model time shown at each (address, backswing, pause, downswing,
+    follow-through, finish) and the capture time of the top."""
     t_back = BACKSWING_SLOWDOWN * impact_time
     t_top = ADDRESS_S + extra_s / 2 + t_back + PAUSE_S
     t_imp = t_top + impact_time
@@ -79,7 +81,7 @@ def _clock(impact_time: float, rate: float, extra_s: float) -> tuple[np.ndarray,
     tau[after] = impact_time + FOLLOW_THROUGH_S * (
         1.0 - np.exp(-(t[after] - t_imp) / FOLLOW_THROUGH_S)
     )
-    return t, tau
+    return t, tau, t_top
 
 
 def _plane_axes(phi: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
@@ -122,7 +124,7 @@ def synthetic_capture(
     if not first.ok[0]:
         raise ParameterError("the swing never reaches the ball: nothing to capture")
     impact_time = float(first.impact_time[0])
-    t, tau = _clock(impact_time, rate, extra_s)
+    t, tau, t_top = _clock(impact_time, rate, extra_s)
     grid, where = np.unique(tau, return_inverse=True)
     run = simulate_batch(spec, params, 1, t_samples=grid, t_post=2 * FOLLOW_THROUGH_S)
     pos = {k: v[0][where] for k, v in run.positions().items()}
@@ -175,7 +177,6 @@ def synthetic_capture(
     elif up != "z":
         raise ParameterError(f"up axis {up!r}: expected 'y' or 'z'")
     y_ball = float(at_impact["head"][0, 0, 0])
-    t_top = float(t[np.flatnonzero(tau == 0.0)[-1]])
     truth = Truth(
         t_top=t_top,
         t_impact=t_top + impact_time,
