@@ -47,7 +47,7 @@ def runs(gap: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _angle(v: np.ndarray) -> np.ndarray:
-    return np.arctan2(v[:, 0], -v[:, 1])
+    return np.asarray(np.arctan2(v[:, 0], -v[:, 1]))
 
 
 def release_time(t: np.ndarray, wrist: np.ndarray, club: np.ndarray) -> float | None:

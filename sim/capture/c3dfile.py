@@ -30,7 +30,7 @@ MAGIC = 0x50
 
 def read_c3d(data: bytes, units: str | None = None) -> MarkerData:
     """Read a C3D file's markers; ``units`` overrides the file's POINT:UNITS."""
-    import c3d
+    import c3d  # type: ignore[import-untyped]
 
     if len(data) < HEADER_BYTES:
         raise CaptureError(

@@ -74,7 +74,7 @@ class MarkerMap(BaseModel):
         "left_wrist", "right_wrist", "left_shoulder", "right_shoulder", "club", "hub", "ball"
     )
     @classmethod
-    def _labels_non_empty(cls, v: object) -> object:
+    def _labels_non_empty(cls, v: str | tuple[str, ...] | None) -> str | tuple[str, ...] | None:
         for label in (v,) if isinstance(v, str) else v or ():
             if not all(_normal(a) for a in label.split("|")) or len(label) > 200:
                 raise ValueError(f"{label!r} is not a label (or |-separated alternatives)")

@@ -99,7 +99,7 @@ class MarkerData:
         import io
         import warnings
 
-        import c3d
+        import c3d  # type: ignore[import-untyped]
 
         scale = unit_scale(units, "units")
         writer = c3d.Writer(point_rate=self.rate, point_units=units.ljust(4))

@@ -27,6 +27,7 @@ the top only to a few milliseconds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,9 +123,9 @@ def _noise(theta: np.ndarray, rate: float) -> float:
     absolute value); a quadratic Savitzky–Golay slope over N frames has standard deviation
     σ √(12 / (N (N² − 1))) × rate.
     """
-    sigma = 1.4826 * float(np.median(np.abs(np.diff(theta, 2)))) / np.sqrt(6.0)
+    sigma = 1.4826 * float(np.median(np.abs(np.diff(theta, 2)))) / math.sqrt(6.0)
     n = smoothing_window(rate)
-    return sigma * float(np.sqrt(12.0 / (n * (n * n - 1.0)))) * rate
+    return sigma * math.sqrt(12.0 / (n * (n * n - 1.0))) * rate
 
 
 def segment(

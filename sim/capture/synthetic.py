@@ -63,9 +63,7 @@ class Truth:
     dropped: Mapping[str, np.ndarray]
 
 
-def _clock(
-    impact_time: float, rate: float, extra_s: float
-) -> tuple[np.ndarray, np.ndarray, float]:
+def _clock(impact_time: float, rate: float, extra_s: float) -> tuple[np.ndarray, np.ndarray, float]:
     """Capture times, the model time shown at each (address, backswing, pause, downswing,
     follow-through, finish) and the capture time of the top."""
     t_back = BACKSWING_SLOWDOWN * impact_time
@@ -132,7 +130,7 @@ def synthetic_capture(
     e_y, e_z = _plane_axes(phi, yaw)
 
     def lab(yz: np.ndarray) -> np.ndarray:
-        return HUB_LAB + yz[..., :1] * e_y + yz[..., 1:] * e_z
+        return np.asarray(HUB_LAB + yz[..., :1] * e_y + yz[..., 1:] * e_z)
 
     wrist, head, shoulder = lab(pos["wrist"]), lab(pos["head"]), lab(pos["shoulder"])
     normal = np.cross(e_y, e_z)
