@@ -71,7 +71,7 @@ def release_time(t: np.ndarray, wrist: np.ndarray, club: np.ndarray) -> float | 
 def gap_problem(t: np.ndarray, markers: Mapping[str, np.ndarray]) -> GapProblem | None:
     """The first rule the gaps of ``markers`` ({name: (n, 2 or 3)}) break, or None.
 
-    ``markers`` must hold ``wrist`` and ``club`` for the release to be located.
+    The release rule applies where ``markers`` hold ``wrist`` and ``club``.
     """
     n = len(t)
     for name, points in markers.items():
@@ -85,6 +85,8 @@ def gap_problem(t: np.ndarray, markers: Mapping[str, np.ndarray]) -> GapProblem 
                 f"{int(gap.sum())} of {n} samples missing ({gap.mean():.0%}), more than "
                 f"the {MAX_MISSING:.0%} a fit can do without",
             )
+    if "wrist" not in markers or "club" not in markers:
+        return None  # an elementary swing has no release
     dt = float(np.median(np.diff(t))) if n > 1 else 0.0
     release = release_time(t, markers["wrist"], markers["club"])
     if release is None:
