@@ -38,7 +38,7 @@ from sim.capture import (
 )
 from sim.capture.c3dfile import read_c3d
 from sim.capture.synthetic import synthetic_capture
-from sim.capture.trc import read_trc
+from sim.capture.trc import read_trc, write_trc
 from sim.fit import fit
 from sim.gaps import release_time
 from sim.presets import VECTOR_NAMES, preset
@@ -95,7 +95,7 @@ def test_c3d_zeros_are_missing_and_units_can_be_given():
 
 def test_trc_round_trip_with_gaps():
     *_, md, _ = capture(rate=240.0, drop_fraction=0.02, seed=2)
-    text = md.to_trc("swing.trc")
+    text = write_trc(md, "swing.trc")
     back = read_trc(text)
     assert back.labels == md.labels and back.rate == 240.0 and back.source == "trc"
     np.testing.assert_allclose(back.points, md.points, atol=1e-8)  # 5 decimals of a mm
@@ -106,7 +106,7 @@ def test_trc_round_trip_with_gaps():
 def test_sniff_by_content():
     *_, md, _ = capture(rate=240.0)
     assert sniff(md.to_c3d()) == "c3d"
-    assert sniff(md.to_trc().encode()) == "trc"
+    assert sniff(write_trc(md).encode()) == "trc"
     assert sniff(b"t,wrist_y,wrist_z,club_y,club_z\n0,1,2,3,4\n") == "csv"
     assert sniff(b'{"t": []}') == "json"
     for junk in (b"", b"\x00\x01\x02", b"hello world\n", b"\xff\xfe\x00a"):
@@ -435,7 +435,7 @@ def variant_fits():
             drop_fraction=0.02,
             seed=11,
         )
-        data = md.to_c3d() if v["fmt"] == "c3d" else md.to_trc().encode()
+        data = md.to_c3d() if v["fmt"] == "c3d" else write_trc(md).encode()
         cap = import_capture(data)
         result = fit(cap.recording, model, start=perturbed(params), t_top_window=T_TOP_WINDOW)
         out[name] = (model, params, truth, cap, result)

@@ -119,9 +119,3 @@ class MarkerData:
             warnings.simplefilter("ignore")
             writer.write(buffer)
         return buffer.getvalue()
-
-    def to_trc(self, name: str = "capture.trc", units: str = "mm") -> str:
-        """The capture as a TRC file (see :func:`sim.capture.trc.write_trc`)."""
-        from sim.capture.trc import write_trc
-
-        return write_trc(self, name, units)
