@@ -41,6 +41,19 @@ def read_c3d(data: bytes, units: str | None = None) -> MarkerData:
         raise CaptureError(
             f"not a C3D file: header key {data[1]:#04x}, expected {MAGIC:#04x}", field="header"
         )
+    start = (data[0] - 1) * HEADER_BYTES
+    if data[0] < 2 or len(data) < start + 4:
+        raise CaptureError(
+            f"truncated C3D: the parameter section starts at byte {start}, the file has "
+            f"{len(data)}",
+            field="header",
+        )
+    end = start + data[start + 2] * HEADER_BYTES
+    if len(data) < end:
+        raise CaptureError(
+            f"truncated C3D: the parameter section runs to byte {end}, the file has {len(data)}",
+            field="parameters",
+        )
     with warnings.catch_warnings():
         # The library warns about oddities it reads past; every one that matters is checked.
         warnings.simplefilter("ignore")

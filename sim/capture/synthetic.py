@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -206,3 +208,16 @@ def _labels(mapping: MarkerMap, names: list[str], left_handed: bool) -> list[str
         "ball": first(mapping.ball or "BALL"),
     }
     return [out.get(k, k.upper()) for k in names]
+
+
+def write_capture(path: Path, model: str, params: Mapping[str, float], **options: Any) -> Truth:
+    """A :func:`synthetic_capture` written to ``path``: C3D (by the ``c3d`` library) unless
+    the name ends in ``.trc``; the truth returned."""
+    from sim.capture.trc import write_trc
+
+    markers, truth = synthetic_capture(model, params, **options)
+    if path.suffix.lower() == ".trc":
+        path.write_text(write_trc(markers, path.name))
+    else:
+        path.write_bytes(markers.to_c3d())
+    return truth

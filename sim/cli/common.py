@@ -23,7 +23,6 @@ import sim
 
 if TYPE_CHECKING:
     from sim.progress import ProgressCallback
-    from sim.recording import Recording
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -124,14 +123,6 @@ def golfer(
         raise sim.RecordingError(f"{from_fit}: not a fit's JSON output ({exc})") from None
     params.update(overrides(sets, model))
     return model, params
-
-
-def read_recording(path: Path) -> Recording:
-    """A recording file: JSON by its suffix, CSV otherwise."""
-    text = path.read_text()
-    if path.suffix.lower() == ".json":
-        return sim.Recording.from_json(text)
-    return sim.Recording.from_csv(text)
 
 
 @contextlib.contextmanager
