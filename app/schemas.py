@@ -108,8 +108,8 @@ class SwingPublic(Out):
 
 
 class SwingDetail(SwingPublic):
-    recording: dict[str, list[float]] = Field(
-        description="swing-plane samples in the 2-D column form"
+    recording: dict[str, list[float | None]] = Field(
+        description="swing-plane samples in the 2-D column form (null where a marker was not seen)"
     )
 
 

@@ -9,6 +9,7 @@ from sqlmodel import Session, col, select
 from app import arrays
 from app.models import Result, Swing
 from app.schemas import ResultPublic, SwingDetail, SwingPublic
+from sim.jsonable import finite
 
 
 def result_public(result: Result, include_arrays: bool) -> ResultPublic:
@@ -37,9 +38,10 @@ def results_where(
 
 def swing_detail(swing: Swing) -> SwingDetail:
     data = arrays.load_arrays(swing.samples)
-    recording = {"t": data["t"].tolist()}
+    recording: dict[str, list[float | None]] = {"t": data["t"].tolist()}
     for body in ("wrist", "club", "shoulder"):
         if body in data:
-            recording[f"{body}_y"] = data[body][:, 0].tolist()
-            recording[f"{body}_z"] = data[body][:, 1].tolist()
+            # A marker not seen in a sample (a gap, NaN) is null.
+            recording[f"{body}_y"] = finite(data[body][:, 0].tolist())
+            recording[f"{body}_z"] = finite(data[body][:, 1].tolist())
     return SwingDetail(**SwingPublic.model_validate(swing).model_dump(), recording=recording)

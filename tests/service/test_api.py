@@ -163,6 +163,22 @@ def test_upload_csv_with_metadata_and_read_it_back(api):
     np.testing.assert_array_equal(np.c_[back["shoulder_y"], back["shoulder_z"]], original.shoulder)
 
 
+def test_upload_csv_with_gaps_reads_back_nulls(api):
+    """Empty cell pairs are gaps (docs/capture.md): stored as NaN, read back as null."""
+    token = api.coach()
+    g = api.golfer(token)
+    lines = swing_csv().splitlines()
+    header = lines[0].split(",")
+    for row in (3, 4):
+        cells = lines[row].split(",")
+        cells[header.index("club_y")] = cells[header.index("club_z")] = ""
+        lines[row] = ",".join(cells)
+    s = api.upload_csv(token, g["id"], "\n".join(lines) + "\n")
+    back = api.request("GET", f"/swings/{s['id']}", token).json()["recording"]
+    assert back["club_y"][2:4] == [None, None] and back["club_z"][2:4] == [None, None]
+    assert None not in back["wrist_y"]
+
+
 def test_upload_json_2d_and_3d(api):
     from sim.recording import Recording
 
