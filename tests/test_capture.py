@@ -124,7 +124,7 @@ def small_c3d() -> bytes:
 def test_truncated_and_corrupt_c3d(small_c3d):
     for cut, words in (
         (100, "truncated C3D"),
-        (700, "corrupt C3D"),
+        (700, "truncated C3D: the parameter section"),
         (len(small_c3d) // 2, "truncated"),
     ):
         with pytest.raises(CaptureError) as err:
@@ -460,6 +460,7 @@ def test_fit_from_capture_reaches_the_csv_tolerance(variant_fits, name):
     assert abs(result.impact_speed / true_speed - 1.0) < 0.01
     assert abs(t_top - truth.t_top) < 0.001
     assert result.dropped_samples == int(cap.recording.dropped.sum())
+    assert cap.dropped()["downswing_frames"] > 0  # 2 % of frames lose a marker the import uses
     d = json.loads(json.dumps(result.to_dict()))
     assert d["residuals_mm"]["club"].count(None) == int(np.isnan(cap.recording.club[:, 0]).sum())
 

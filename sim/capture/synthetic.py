@@ -111,10 +111,11 @@ def synthetic_capture(
 ) -> tuple[MarkerData, Truth]:
     """A whole swing of ``model`` with ``params`` captured at ``rate`` Hz (see the module).
 
-    ``up`` the lab's vertical axis (``z``, or ``y`` with x and z horizontal); ``drop_fraction``
-    the fraction of frames in which one marker (chosen at random among the mapped ones) is
-    missing; ``fillers`` extra markers on the torso (a 40-marker lab file, say); ``extra_s``
-    seconds of stillness added at address and finish.  Positions in m (MarkerData converts on
+    ``up`` the lab's vertical axis (``z``, or ``y`` with x and z horizontal);
+    ``drop_fraction`` the fraction of frames, spread evenly, in which one marker (chosen at
+    random among those the import uses: lead wrist, shoulders, club) is missing; ``fillers``
+    extra markers on the torso (a 40-marker lab file, say); ``extra_s`` seconds of stillness
+    added at address and finish.  Positions in m (MarkerData converts on
     writing).  Returns the capture and the :class:`Truth`.
     """
     spec = get_model(model)
@@ -160,10 +161,15 @@ def synthetic_capture(
     labels = _labels(BUILT_IN[convention], list(points), left_handed)
     xyz = np.stack([points[k] for k in points], axis=1)
     xyz = xyz + rng.normal(0.0, noise_mm * 1e-3, xyz.shape)
-    mapped = [i for i, k in enumerate(points) if not k.startswith(("filler", "c7", "ball"))]
+    used = ("lead_wrist_a", "lead_wrist_b", "lead_shoulder", "trail_shoulder", "club")
+    mapped = [i for i, k in enumerate(points) if k in used]
     dropped: dict[str, list[int]] = {}
-    n_drop = round(drop_fraction * len(t))
-    for frame in np.sort(rng.choice(len(t), n_drop, replace=False)):
+    # Spread evenly (one frame in every 1/drop_fraction, at a random place in it), so that
+    # every stretch of the swing, the downswing included, loses its share.
+    step = 1.0 / drop_fraction if drop_fraction > 0 else 2.0 * len(t)
+    for frame in (np.arange(0.0, len(t), step) + rng.uniform(0.0, step)).astype(int):
+        if frame >= len(t) or drop_fraction <= 0:
+            continue
         m = int(rng.choice(mapped))
         xyz[frame, m] = np.nan
         dropped.setdefault(labels[m], []).append(int(frame))
