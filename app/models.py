@@ -20,6 +20,12 @@ def utcnow() -> dt.datetime:
     return dt.datetime.now(dt.UTC)
 
 
+# SQLite reuses the largest rowid after a delete unless the table is AUTOINCREMENT: a link or
+# id kept from a deleted swing would then name the next one.  PostgreSQL's sequences never
+# hand an id out twice.  Migration 0002 made the tables so; every table declares it here.
+NEVER_REUSE_IDS = {"sqlite_autoincrement": True}
+
+
 def _fk(target: str) -> Any:
     return Field(
         sa_column=Column(
@@ -40,6 +46,8 @@ TERMINAL = (JobStatus.succeeded, JobStatus.failed, JobStatus.cancelled)
 
 
 class Coach(SQLModel, table=True):
+    __table_args__ = NEVER_REUSE_IDS
+
     id: int | None = Field(default=None, primary_key=True)
     name: str = Field(max_length=200)
     # Only the SHA-256 of the bearer token is kept: a leaked database gives no usable token.
@@ -48,6 +56,8 @@ class Coach(SQLModel, table=True):
 
 
 class Golfer(SQLModel, table=True):
+    __table_args__ = NEVER_REUSE_IDS
+
     id: int | None = Field(default=None, primary_key=True)
     coach_id: int = _fk("coach.id")
     name: str = Field(max_length=200)
@@ -62,6 +72,8 @@ class Golfer(SQLModel, table=True):
 
 
 class Swing(SQLModel, table=True):
+    __table_args__ = NEVER_REUSE_IDS
+
     id: int | None = Field(default=None, primary_key=True)
     golfer_id: int = _fk("golfer.id")
     coach_id: int = _fk("coach.id")
@@ -80,6 +92,8 @@ class Swing(SQLModel, table=True):
 
 
 class Job(SQLModel, table=True):
+    __table_args__ = NEVER_REUSE_IDS
+
     id: int | None = Field(default=None, primary_key=True)
     swing_id: int = _fk("swing.id")
     golfer_id: int = _fk("golfer.id")
@@ -101,6 +115,8 @@ class Job(SQLModel, table=True):
 
 
 class Result(SQLModel, table=True):
+    __table_args__ = NEVER_REUSE_IDS
+
     id: int | None = Field(default=None, primary_key=True)
     job_id: int = Field(
         sa_column=Column(

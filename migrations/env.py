@@ -39,9 +39,15 @@ def run_migrations_online() -> None:
 
 def _run(connection) -> None:
     postgres = connection.dialect.name == "postgresql"
+    sqlite = connection.dialect.name == "sqlite"
     if postgres:
         connection.execute(text("SELECT pg_advisory_lock(:k)"), {"k": _PG_LOCK_ID})
         connection.commit()
+    if sqlite:
+        # Batch migrations rebuild a table by dropping the old one: with foreign keys enforced
+        # that drop would cascade to every child row.  The pragma only takes effect outside a
+        # transaction, so it goes straight to the driver before Alembic begins one.
+        _sqlite_pragma(connection, "PRAGMA foreign_keys=OFF")
     try:
         # render_as_batch lets later migrations alter columns on SQLite (copy-and-move).
         context.configure(
@@ -54,6 +60,19 @@ def _run(connection) -> None:
         if postgres:
             connection.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": _PG_LOCK_ID})
             connection.commit()
+        if sqlite:
+            _sqlite_pragma(connection, "PRAGMA foreign_keys=ON")
+    if sqlite:
+        broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+        connection.commit()
+        if broken:
+            raise RuntimeError(f"migration left rows whose parent is missing: {broken[:5]}")
+
+
+def _sqlite_pragma(connection, pragma: str) -> None:
+    if connection.in_transaction():
+        connection.commit()
+    connection.connection.driver_connection.execute(pragma)
 
 
 if context.is_offline_mode():

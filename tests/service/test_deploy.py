@@ -87,3 +87,74 @@ def test_migrations_upgrade_downgrade_and_match_the_models(request, tmp_path, ba
     }
     upgrade(settings)
     assert _schema_diff(settings.sqlalchemy_url) == []
+
+
+def test_migration_0002_keeps_every_row_and_stops_id_reuse_on_sqlite(tmp_path):
+    """Rebuilding the SQLite tables (batch mode) must not cascade-delete children."""
+    from alembic import command
+
+    from app.db import get_engine
+
+    settings = settings_from(service_env(tmp_path / "d"))
+    upgrade(settings, "0001")
+    engine = get_engine(settings)
+    now = "2024-05-01 10:00:00"
+    with engine.begin() as conn:
+        conn.execute(
+            sa.text("INSERT INTO coach (name, token_hash, created_at) VALUES ('c', 'h', :t)"),
+            {"t": now},
+        )
+        conn.execute(
+            sa.text(
+                "INSERT INTO golfer (coach_id, name, handedness, height_m, mass_kg, notes,"
+                " parameters, created_at, updated_at) VALUES (1, 'g', 'right', 1.8, 80, '', '{}',"
+                " :t, :t)"
+            ),
+            {"t": now},
+        )
+        for _ in range(2):
+            conn.execute(
+                sa.text(
+                    "INSERT INTO swing (golfer_id, coach_id, recorded_on, club, label, source,"
+                    " n_samples, duration_s, has_shoulder, samples, created_at) VALUES"
+                    " (1, 1, '2024-05-01', '', '', 'csv', 2, 0.1, 0, x'00', :t)"
+                ),
+                {"t": now},
+            )
+        conn.execute(
+            sa.text(
+                "INSERT INTO job (swing_id, golfer_id, coach_id, kind, options, status, progress,"
+                " message, cancel_requested, attempts, created_at) VALUES"
+                " (1, 1, 1, 'fit', '{}', 'succeeded', 1, '', 0, 1, :t)"
+            ),
+            {"t": now},
+        )
+        conn.execute(
+            sa.text(
+                "INSERT INTO result (job_id, swing_id, golfer_id, coach_id, kind, summary, arrays,"
+                " created_at) VALUES (1, 1, 1, 1, 'fit', '{}', x'00', :t)"
+            ),
+            {"t": now},
+        )
+    cfg = alembic_config(settings)
+    with engine.connect() as conn:
+        cfg.attributes["connection"] = conn
+        command.upgrade(cfg, "head")
+    counts = {}
+    with engine.connect() as conn:
+        for table in ("coach", "golfer", "swing", "job", "result"):
+            counts[table] = conn.execute(sa.text(f"SELECT count(*) FROM {table}")).scalar()
+        assert conn.execute(sa.text("PRAGMA foreign_keys")).scalar() == 1
+    assert counts == {"coach": 1, "golfer": 1, "swing": 2, "job": 1, "result": 1}
+    with engine.begin() as conn:
+        conn.execute(sa.text("DELETE FROM swing WHERE id = 2"))
+        conn.execute(
+            sa.text(
+                "INSERT INTO swing (golfer_id, coach_id, recorded_on, club, label, source,"
+                " n_samples, duration_s, has_shoulder, samples, created_at) VALUES"
+                " (1, 1, '2024-05-01', '', '', 'csv', 2, 0.1, 0, x'00', :t)"
+            ),
+            {"t": now},
+        )
+        assert conn.execute(sa.text("SELECT max(id) FROM swing")).scalar() == 3
+    assert _schema_diff(settings.sqlalchemy_url) == []
