@@ -5,7 +5,7 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
@@ -38,8 +38,36 @@ class Settings(BaseSettings):
         20.0, description="a running job without heartbeat this long is re-queued"
     )
     viewer_port: int = Field(
-        8080, description="port of the viser viewer started by `downswing serve`"
+        8080, description="port of the 3-D viewer (`downswing viewer`, or the one serve starts)"
     )
+    viewer_public_url: str | None = Field(
+        None,
+        description="the viewer's address as browsers reach it, written into 3-D links "
+        "(e.g. https://viewer.example.com); default http://<dashboard host>:<viewer_port>",
+    )
+    viewer_secret: SecretStr | None = Field(
+        None,
+        description="key that signs 3-D viewer links; the API processes and the viewer must "
+        "share it. Default: generated once and kept in data_dir/viewer-secret",
+    )
+    viewer_link_ttl: float = Field(
+        12 * 3600.0, gt=0, description="seconds a 3-D viewer link stays valid"
+    )
+
+    @field_validator("viewer_public_url", "viewer_secret", mode="before")
+    @classmethod
+    def _blank_is_unset(cls, value: object) -> object:
+        # docker-compose passes an unset ${VAR:-} as an empty string: that means "not set".
+        return None if isinstance(value, str) and not value.strip() else value
+
+    @field_validator("viewer_public_url")
+    @classmethod
+    def _http_url(cls, value: str | None) -> str | None:
+        if value is None:
+            return None
+        if not value.startswith(("http://", "https://")):
+            raise ValueError("must start with http:// or https://")
+        return value.rstrip("/")
 
     @property
     def sqlalchemy_url(self) -> str:

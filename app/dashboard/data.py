@@ -1,4 +1,4 @@
-"""Read-side queries shared by the dashboard pages and the 3-D viewer.
+"""Read-side queries shared by the dashboard pages and the 3-D viewer (:mod:`app.viewer.load`).
 
 Ownership is checked by the callers (``app.api.errors.owned``); these functions read what a
 coach may see and shape it for display.  The per-session trend reuses the API's own
@@ -7,7 +7,6 @@ coach may see and shape it for display.  The per-session trend reuses the API's 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,11 +15,8 @@ from sqlmodel import Session, col, func, select
 
 from app import arrays
 from app.api.routes.golfers import history as golfer_history
-from app.core.config import Settings
-from app.db import get_engine
 from app.models import Coach, Golfer, Job, JobStatus, Result, Swing
 from app.schemas import SessionPoint
-from app.viewer_scene import SwingScene, build_scene
 
 DEFAULT_PHI = 0.6109  # Table 3's swing-plane angle, for a 2-D recording fitted without one
 
@@ -104,23 +100,3 @@ def swing_bundle(session: Session, swing: Swing) -> SwingBundle:
         session.exec(select(Job).where(Job.swing_id == swing.id).order_by(col(Job.id).desc())).all()
     )
     return bundle
-
-
-def scene_for(bundle: SwingBundle, golfer: Golfer) -> SwingScene:
-    s = bundle.swing
-    title = f"{golfer.name} — {s.recorded_on:%d %b %Y}" + (f", {s.label}" if s.label else "")
-    return build_scene(title, bundle.phi, bundle.recording, bundle.fit, bundle.optimize)
-
-
-def scene_loader(settings: Settings) -> Callable[[int], SwingScene]:
-    """The viewer's loader: swing id -> scene, read fresh from the database at each connect."""
-
-    def load(swing_id: int) -> SwingScene:
-        with Session(get_engine(settings), expire_on_commit=False) as session:
-            swing = session.get(Swing, swing_id)
-            if swing is None:
-                raise LookupError(f"swing {swing_id} no longer exists")
-            golfer = session.get(Golfer, swing.golfer_id)
-            return scene_for(swing_bundle(session, swing), golfer)
-
-    return load

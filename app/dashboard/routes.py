@@ -7,7 +7,6 @@ and turns the API's 4xx answers into a page that shows the message.
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
@@ -17,7 +16,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, RedirectResponse, Response
 from fastapi.templating import Jinja2Templates
 
-from app.api.deps import CeleryDep, SessionDep
+from app.api.deps import CeleryDep, SessionDep, SettingsDep
 from app.api.errors import owned
 from app.api.routes import jobs as jobs_api
 from app.api.routes import swings as swings_api
@@ -25,12 +24,12 @@ from app.dashboard import data, views
 from app.dashboard.auth import JsonCoach, PageCoach, clear_session, coach_for_token, set_session
 from app.models import TERMINAL, Coach, Golfer, Swing
 from app.schemas import FitJob, JobPublic, OptimizeJob
+from app.viewer import grants
 
 HERE = Path(__file__).parent
 templates = Jinja2Templates(directory=HERE / "templates")
 router = APIRouter(prefix="/dashboard", include_in_schema=False)
 STATIC = {p.name: p for p in (HERE / "static").iterdir() if p.is_file()}  # the only files served
-_viewer_lock = threading.Lock()
 
 
 def _render(request: Request, name: str, status_code: int = 200, **context: Any) -> HTMLResponse:
@@ -226,18 +225,10 @@ def job_progress(job_id: int, coach: JsonCoach, session: SessionDep) -> JSONResp
 
 
 @router.get("/swings/{swing_id}/view")
-def view_3d(swing_id: int, request: Request, coach: PageCoach, session: SessionDep) -> Response:
-    """Authorise this coach for this swing's 3-D view and send him there with a fresh token."""
+def view_3d(
+    swing_id: int, request: Request, coach: PageCoach, session: SessionDep, settings: SettingsDep
+) -> Response:
+    """Send the coach to this swing's 3-D view with a signed grant for it (his swing only)."""
     owned(session, Swing, swing_id, coach)
-    return _see_other(_viewer(request).url_for(swing_id))
-
-
-def _viewer(request: Request):
-    """The app's viewer; started on first use when ``downswing serve`` did not start one."""
-    from app.viewer import start_viewer
-
-    state = request.app.state
-    with _viewer_lock:
-        if getattr(state, "viewer", None) is None:
-            state.viewer = start_viewer(state.settings)
-        return state.viewer
+    token = grants.issue(settings, coach.id, swing_id)
+    return _see_other(grants.link(settings, token, request.url.hostname))

@@ -106,8 +106,8 @@ def gmh() -> tuple[dict, dict, dict]:
 # -- the viewer on its own ---------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def viewer(gmh, tmp_path_factory):
-    from app.viewer import start_viewer
-    from app.viewer_scene import build_scene
+    from app.viewer.scene import build_scene
+    from app.viewer.server import start_viewer
 
     best, optimal, cols = gmh
     phi = best["parameters"]["phi"]
@@ -117,15 +117,21 @@ def viewer(gmh, tmp_path_factory):
         "club": np.c_[cols["club_y"], cols["club_z"]],
     }
     scene = build_scene("G. M. Hunt (paper's vector)", phi, recording, best, optimal)
-    scenes = {7: scene}
+    scenes = {(1, 7): scene}  # (coach, swing): what the database would grant
 
-    def load(swing_id: int):
-        if swing_id not in scenes:
-            raise LookupError(f"swing {swing_id} no longer exists")
-        return scenes[swing_id]
+    def load(grant):
+        if (grant.coach_id, grant.swing_id) not in scenes:
+            raise LookupError(f"swing {grant.swing_id} is not coach {grant.coach_id}'s")
+        return scenes[grant.coach_id, grant.swing_id]
 
     settings = settings_from(service_env(tmp_path_factory.mktemp("viewer")))
-    handle = start_viewer(settings, loader=load, port=0)
+    handle = start_viewer(
+        settings,
+        loader=load,
+        still_granted=lambda g: (g.coach_id, g.swing_id) in scenes,
+        port=0,
+    )
+    handle.scenes = scenes
     yield handle
     handle.stop()
 
@@ -158,6 +164,7 @@ class Service:
     fit: dict | None
     optimize: dict | None
     app: object
+    viewer: object  # the viewer service (app.viewer.server.ViewerHandle), here in-process
 
     def api(self, token: str | None = None) -> httpx.Client:
         return httpx.Client(
@@ -187,9 +194,12 @@ def service(gmh, tmp_path_factory) -> Iterator[Service]:
     from app.db import get_engine
     from app.main import create_app
     from app.security import create_coach
+    from app.viewer.server import start_viewer
 
     tmp = tmp_path_factory.mktemp("service")
     env = service_env(tmp / "data")
+    viewer = start_viewer(settings_from(env), port=0)
+    env["DOWNSWING_VIEWER_PORT"] = str(viewer.port)  # where the dashboard's links point
     settings = settings_from(env)
     app = create_app(settings)
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning"))
@@ -256,12 +266,11 @@ def service(gmh, tmp_path_factory) -> Iterator[Service]:
             fit,
             optimize,
             app,
+            viewer,
         )
     finally:
         worker.stop()
-        viewer = getattr(app.state, "viewer", None)
-        if viewer is not None:
-            viewer.stop()
+        viewer.stop()
         server.should_exit = True
         thread.join(timeout=10)
 

@@ -12,13 +12,16 @@ from sqlmodel import Session, select
 
 from app.db import get_engine
 from app.models import Job, JobStatus, Result, Swing, utcnow
-from app.viewer_scene import SEGMENTS
-from app.viewer_view import PALETTES, RECORDED_COLOUR
+from app.viewer.scene import SEGMENTS
+from app.viewer.view import PALETTES, RECORDED_COLOUR
 from tests.browser.conftest import colour_pixels, recording_csv, wait_for
 
 
 def test_login_is_required_and_the_cookie_is_httponly(service):
-    with httpx.Client(base_url=service.base, follow_redirects=False) as c:
+    # Origin as the login page's own form sends it (cross-site posts are refused: test_security).
+    with httpx.Client(
+        base_url=service.base, follow_redirects=False, headers={"Origin": service.base}
+    ) as c:
         r = c.get("/dashboard/")
         assert r.status_code == 303 and r.headers["location"].startswith("/dashboard/login")
         bad = c.post("/dashboard/login", data={"token": "ds_wrong", "next": "/dashboard/"})
@@ -148,7 +151,7 @@ def test_job_progress_updates_live(logged_in, service):
         beat.join(5)
         write(job_id, status=JobStatus.failed, error="stopped by the test", finished_at=utcnow())
         # A finished job reloads the page, which renders it from the server as failed.
-        page.wait_for_function("window.__same_document === undefined", timeout=10_000)
+        page.wait_for_function("() => window.__same_document === undefined", timeout=10_000)
         failed = page.locator(f"tr.job[data-job='{job_id}'][data-status='failed']")
         failed.wait_for(timeout=10_000)
         assert "stopped by the test" in failed.locator(".message").inner_text()
@@ -215,10 +218,7 @@ def test_3d_link_opens_this_swing_and_only_for_its_coach(logged_in, service, art
     with page.context.expect_page() as opened:
         page.click("#view-3d")
     viewer_page = opened.value
-    viewer = wait_for(
-        lambda: getattr(service.app.state, "viewer", None), what="the viewer to start"
-    )
-    view = wait_for(lambda: viewer.views(), what="the 3-D view to connect")[-1]
+    view = wait_for(lambda: service.viewer.views(), what="the 3-D view to connect")[-1]
     assert view.scene.title.startswith("G. M. Hunt")
     assert [m.label for m in view.scene.motions] == ["fitted", "near-optimal"]
     viewer_page.get_by_text("torques and speeds").first.wait_for(timeout=20_000)

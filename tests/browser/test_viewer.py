@@ -7,16 +7,16 @@ import time
 import imageio.v3 as iio
 import numpy as np
 
-from app.viewer_scene import SEGMENTS
-from app.viewer_view import PALETTES
+from app.viewer.scene import SEGMENTS
+from app.viewer.view import PALETTES
 from tests.browser.conftest import colour_pixels, wait_for
 
 RENDER = (540, 720)
 
 
-def open_view(page, viewer, swing_id: int = 7):
+def open_view(page, viewer, swing_id: int = 7, coach_id: int = 1):
     before = {v.client.client_id for v in viewer.views()}
-    page.goto(viewer.url_for(swing_id))
+    page.goto(viewer.url_for(coach_id, swing_id))
     view = wait_for(
         lambda: next((v for v in viewer.views() if v.client.client_id not in before), None),
         what="the viewer to build this tab's scene",

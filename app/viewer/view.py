@@ -13,7 +13,8 @@ import time
 import numpy as np
 import viser
 
-from app.viewer_scene import SEGMENTS, Motion, SwingScene
+from app.viewer import text
+from app.viewer.scene import SEGMENTS, Motion, SwingScene
 
 # Segment colours (RGB) of the fitted swing and the near-optimal one: shoulders, arms, grip,
 # lower shaft.  Lines are drawn unlit, so these exact colours reach the screen (tests count them).
@@ -93,7 +94,7 @@ class _MotionNodes:
         top = motion.points[:, :, 2].max() + 0.25 + 0.18 * index
         speed = f"{motion.impact_speed:.1f} m/s at impact" if motion.impact_speed else ""
         self.label = client.scene.add_label(
-            f"{root}/label", f"{motion.label} {speed}", position=(0.0, 0.0, top)
+            f"{root}/label", text.plain(f"{motion.label} {speed}"), position=(0.0, 0.0, top)
         )
         self.plane = _add_plane(client, f"{root}/plane", scene)
         self.index = 0
@@ -220,10 +221,10 @@ class SwingView:
     # -- GUI -----------------------------------------------------------------------------
     def _build_gui(self) -> None:
         gui = self.client.gui
-        lines = [f"### {self.scene.title}"]
+        lines = [f"### {text.markdown(self.scene.title)}"]
         for m in self.scene.motions:
             if m.impact_speed:
-                lines.append(f"- **{m.label}**: {m.impact_speed:.2f} m/s at impact")
+                lines.append(f"- **{text.markdown(m.label)}**: {m.impact_speed:.2f} m/s at impact")
         gui.add_markdown("\n".join(lines))
         with gui.add_folder("Playback"):
             self.buttons = gui.add_button_group("Playback", ("Play", "Pause"))
@@ -241,7 +242,9 @@ class SwingView:
             self.layout.on_update(lambda _: self._apply_layout())
             self.toggles = []
             for nodes in self.nodes:
-                box = gui.add_checkbox(f"{nodes.motion.label} swing", initial_value=True)
+                box = gui.add_checkbox(
+                    text.plain(f"{nodes.motion.label} swing"), initial_value=True
+                )
                 box.on_update(lambda _: self._apply_layout())
                 self.toggles.append(box)
             self.show_trace = gui.add_checkbox("Head trace (colour = speed)", initial_value=True)
@@ -256,19 +259,24 @@ class SwingView:
         self.plots: list[_TimePlot] = []
         for m in self.scene.motions:
             with gui.add_folder(
-                f"{m.label}: torques and speeds", expand_by_default=m is self.scene.motions[0]
+                text.plain(f"{m.label}: torques and speeds"),
+                expand_by_default=m is self.scene.motions[0],
             ):
                 torques = [
                     ("shoulder τ_s (N m)", m.torques["tau_s"], "#e0781e"),
                     ("arm τ_a (N m)", m.torques["tau_a"], "#1e50e6"),
                     ("wrist τ_w (N m)", m.torques["tau_w"], "#14aa3c"),
                 ]
-                self.plots.append(_TimePlot(self.client, m, f"{m.label} torques", torques, t_end))
+                self.plots.append(
+                    _TimePlot(self.client, m, text.plain(f"{m.label} torques"), torques, t_end)
+                )
                 speeds = [
                     ("club head (m/s)", m.head_speed, "#d01414"),
                     ("wrist (m/s)", m.wrist_speed, "#555555"),
                 ]
-                self.plots.append(_TimePlot(self.client, m, f"{m.label} speeds", speeds, t_end))
+                self.plots.append(
+                    _TimePlot(self.client, m, text.plain(f"{m.label} speeds"), speeds, t_end)
+                )
 
     def _on_button(self, event: viser.GuiEvent) -> None:
         self.playing = self.buttons.value == "Play"
@@ -390,6 +398,14 @@ class SwingView:
                 self._last_plot = now
                 for plot in self.plots:
                     plot.show(t)
+
+    def close(self, notice: str) -> None:
+        """Take everything this view sent off the page and leave ``notice`` (markdown) instead."""
+        with self._lock:
+            self.playing = False
+            self.client.scene.reset()
+            self.client.gui.reset()
+            self.client.gui.add_markdown(notice)
 
     def tick(self) -> None:
         """Advance the time cursor by the wall time since the last tick, scaled by the speed."""

@@ -1,0 +1,116 @@
+"""3-D viewer links: signed, stateless grants that any API process can issue and any viewer check.
+
+A grant names the coach who asked for it, the swing, and when it expires, signed (HMAC-SHA256,
+by itsdangerous) with the service's viewer secret.  Nothing is kept in memory: an API process
+issues a link after checking that the logged-in coach owns the swing, and the viewer, in
+whatever process, checks the signature and the expiry, then asks the database whether that
+swing still exists and still belongs to that coach (:mod:`app.viewer.load`).  Deleting a swing
+therefore revokes every link to it, and a link can never open another coach's swing.
+
+The secret comes from ``DOWNSWING_VIEWER_SECRET``; without it, one is generated on first use and
+kept in ``DATA_DIR/viewer-secret``, so ``downswing serve`` on one machine needs no setup.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from itsdangerous import BadSignature, URLSafeSerializer
+
+from app.core.config import Settings
+
+SALT = "downswing.viewer-grant"
+SECRET_FILE = "viewer-secret"
+TOKEN_PATH = "/swing/"  # the websocket path that carries a grant: /swing/<token>
+
+
+@dataclass(frozen=True)
+class Grant:
+    coach_id: int
+    swing_id: int
+    expires: float  # Unix time, s
+
+    def live(self, now: float | None = None) -> bool:
+        return self.expires > (time.time() if now is None else now)
+
+
+def viewer_secret(settings: Settings) -> str:
+    """The configured secret, or the one kept under the data dir (created on first use)."""
+    if settings.viewer_secret is not None:
+        return settings.viewer_secret.get_secret_value()
+    path = settings.data_dir / SECRET_FILE
+    if not path.exists():
+        _create_secret(path)
+    secret = path.read_text().strip()
+    if len(secret) < 32:
+        raise RuntimeError(f"{path} holds no usable secret: delete it to have a new one made")
+    return secret
+
+
+def _create_secret(path: Path) -> None:
+    """Write a new secret unless another process got there first (both then read the winner's)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(secrets.token_urlsafe(48) + "\n")
+    try:
+        os.link(tmp, path)  # atomic, and fails if the file exists: never a half-written secret
+    except FileExistsError:
+        pass
+    finally:
+        tmp.unlink()
+
+
+def _serializer(settings: Settings) -> URLSafeSerializer:
+    return URLSafeSerializer(viewer_secret(settings), salt=SALT)
+
+
+def issue(settings: Settings, coach_id: int, swing_id: int, now: float | None = None) -> str:
+    """A signed token granting ``coach_id`` a view of ``swing_id`` for ``viewer_link_ttl`` s.
+
+    Call it only after checking that the coach owns the swing.
+    """
+    expires = (time.time() if now is None else now) + settings.viewer_link_ttl
+    return str(_serializer(settings).dumps({"c": coach_id, "s": swing_id, "e": round(expires)}))
+
+
+def verify(settings: Settings, token: str, now: float | None = None) -> Grant | None:
+    """The grant a token carries, if its signature is good and it has not expired; else None.
+
+    This checks the token only: whether the swing still exists and belongs to the coach is for
+    the caller to ask the database.
+    """
+    try:
+        data = _serializer(settings).loads(token)
+    except BadSignature:
+        return None
+    if not isinstance(data, dict):
+        return None
+    coach, swing, expires = data.get("c"), data.get("s"), data.get("e")
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (coach, swing, expires)):
+        return None
+    grant = Grant(coach, swing, float(expires))
+    return grant if grant.live(now) else None
+
+
+def link(settings: Settings, token: str, host: str | None) -> str:
+    """The viewer page for a token: the viser client, told to open the grant's websocket.
+
+    The viser client connects to whatever its ``websocket`` parameter names, and the viewer
+    reads the grant from that path.  The base is ``viewer_public_url``, else the host the coach
+    reached the dashboard by, on ``viewer_port``.
+    """
+    base = settings.viewer_public_url or f"http://{_host(host)}:{settings.viewer_port}"
+    ws = "ws" + base.removeprefix("http")  # http -> ws, https -> wss
+    return f"{base}/?websocket={ws}{TOKEN_PATH}{token}"
+
+
+def _host(host: str | None) -> str:
+    if not host:
+        return "127.0.0.1"
+    return f"[{host}]" if ":" in host else host  # an IPv6 literal needs its brackets

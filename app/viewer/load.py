@@ -1,0 +1,64 @@
+"""What a viewer link may show: the grant checked against the database, then the scene built.
+
+A grant's signature and expiry say only that some API process once let that coach view that
+swing.  When the link connects, the database must still agree: the swing exists and belongs to
+the coach named in the grant.  A deleted swing, or an id that names another coach's swing,
+shows nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from sqlmodel import Session
+
+from app.core.config import Settings
+from app.dashboard.data import SwingBundle, swing_bundle
+from app.db import get_engine
+from app.models import Golfer, Swing
+from app.viewer.grants import Grant
+from app.viewer.scene import SwingScene, build_scene
+
+
+class NotGranted(LookupError):
+    """The grant names a swing that is gone or no longer this coach's."""
+
+
+def scene_for(bundle: SwingBundle, golfer: Golfer) -> SwingScene:
+    s = bundle.swing
+    title = f"{golfer.name} — {s.recorded_on:%d %b %Y}" + (f", {s.label}" if s.label else "")
+    return build_scene(title, bundle.phi, bundle.recording, bundle.fit, bundle.optimize)
+
+
+def granted_swing(session: Session, grant: Grant) -> Swing:
+    """The swing a grant names, if it still exists and still belongs to the grant's coach."""
+    swing = session.get(Swing, grant.swing_id)
+    if swing is None or swing.coach_id != grant.coach_id:
+        raise NotGranted(f"swing {grant.swing_id} is not viewable by coach {grant.coach_id}")
+    return swing
+
+
+def scene_loader(settings: Settings) -> Callable[[Grant], SwingScene]:
+    """The viewer's loader: grant -> scene, read fresh from the database at each connect."""
+
+    def load(grant: Grant) -> SwingScene:
+        with Session(get_engine(settings), expire_on_commit=False) as session:
+            swing = granted_swing(session, grant)
+            golfer = session.get(Golfer, swing.golfer_id)
+            return scene_for(swing_bundle(session, swing), golfer)
+
+    return load
+
+
+def grant_holds(settings: Settings) -> Callable[[Grant], bool]:
+    """Whether an open view's grant still holds: its swing is there and still the coach's."""
+
+    def holds(grant: Grant) -> bool:
+        with Session(get_engine(settings)) as session:
+            try:
+                granted_swing(session, grant)
+            except NotGranted:
+                return False
+            return True
+
+    return holds
