@@ -1,11 +1,11 @@
 """The ``downswing`` command: the scientist's commands of :mod:`sim.cli` plus the service's
-``serve``, ``db upgrade`` and ``coach create``."""
+``serve``, ``viewer``, ``db upgrade`` and ``coach create``."""
 
 from __future__ import annotations
 
 import os
 import signal
-import subprocess
+import socket
 import sys
 
 import typer
@@ -62,57 +62,113 @@ def serve(
 ) -> None:
     """Start API + dashboard, a Celery worker and the 3-D viewer on one machine.
 
-    With no DOWNSWING_* settings everything lives under ./data: SQLite database, embedded broker.
+    With no DOWNSWING_* settings everything lives under ./data: SQLite database, embedded broker,
+    the key that signs viewer links.  Ctrl-C (or SIGTERM) stops all of it.
     """
     import uvicorn
 
     from app.main import create_app
     from app.migrate import upgrade
+    from app.serve import Child, Supervisor
+    from app.viewer.grants import viewer_secret
+
+    supervisor = Supervisor()
+    supervisor.install_signal_handlers()
+    try:
+        settings = get_settings()
+        upgrade(settings)
+        if viewer and settings.viewer_port == 0:
+            settings = settings.model_copy(update={"viewer_port": _free_port(host)})
+        viewer_secret(settings)  # made once here, before the API and the viewer both need it
+        env = {**os.environ, "DOWNSWING_VIEWER_PORT": str(settings.viewer_port)}
+        supervisor.start(
+            Child(
+                "worker",
+                [
+                    *_celery,
+                    "worker",
+                    "--loglevel=INFO",
+                    f"--concurrency={workers}",
+                    "-n",
+                    f"downswing-{os.getpid()}@%h",
+                ],
+                grace=30.0,  # warm shutdown: a running job may finish, or is re-queued later
+            ),
+            env,
+        )
+        if viewer:
+            supervisor.start(
+                Child(
+                    "viewer",
+                    [*_downswing, "viewer", "--host", host, "--port", str(settings.viewer_port)],
+                    grace=10.0,
+                ),
+                env,
+            )
+        api = create_app(settings)
+        shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
+        base = f"http://{shown}:{port}"
+        console.print(f"[bold]downswing[/] API       {base}/api/v1   (docs {base}/api/v1/docs)")
+        console.print(f"[bold]downswing[/] dashboard {base}/dashboard/")
+        if viewer:
+            console.print(
+                f"[bold]downswing[/] viewer    http://{shown}:{settings.viewer_port}/"
+                "   (open a swing's 3-D view from the dashboard)"
+            )
+        console.print(
+            f"database {_redact(settings.sqlalchemy_url)}; broker {_redact(settings.broker_url)}"
+        )
+        console.print("no coach yet? `downswing coach create NAME` prints a token", style="dim")
+        supervisor.serve(
+            uvicorn.Server(uvicorn.Config(api, host=host, port=port, log_level="info"))
+        )
+    except KeyboardInterrupt:
+        pass  # a stop signal while starting: stop what has started
+    finally:
+        supervisor.stop()
+    if supervisor.failed:
+        console.print(f"[red]error:[/] {supervisor.failed}")
+        raise typer.Exit(1)
+
+
+@app.command("viewer")
+def viewer_command(
+    host: str = typer.Option("127.0.0.1", help="interface to bind (0.0.0.0: every interface)"),
+    port: int = typer.Option(None, help="port to bind [default: DOWNSWING_VIEWER_PORT]"),
+) -> None:
+    """Run the 3-D viewer service: it opens the signed links the dashboard hands out.
+
+    It reads the same database as the API and must share its DOWNSWING_VIEWER_SECRET (or, on one
+    machine, its DOWNSWING_DATA_DIR, where the secret is kept when none is set).
+    """
+    import threading
+
+    from app.viewer.grants import viewer_secret
+    from app.viewer.server import start_viewer
 
     settings = get_settings()
-    upgrade(settings)
-    worker = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "celery",
-            "-A",
-            "worker.celery_app",
-            "worker",
-            "--loglevel=INFO",
-            f"--concurrency={workers}",
-            "-n",
-            f"downswing-{os.getpid()}@%h",
-        ],
-        env=os.environ.copy(),
-    )
-    api = create_app(settings)
-    handle = None
-    if viewer:
-        # The viewer (app.viewer, issue 5) runs in this process; the dashboard links to it.
-        from app.viewer import start_viewer
-
-        handle = start_viewer(settings, host=host)
-        api.state.viewer = handle
-    base = f"http://{host}:{port}"
-    console.print(f"[bold]downswing[/] API       {base}/api/v1   (docs {base}/api/v1/docs)")
-    console.print(f"[bold]downswing[/] dashboard {base}/")
-    if handle is not None:
-        console.print(f"[bold]downswing[/] viewer    http://{host}:{handle.port}/")
-    console.print(
-        f"database {_redact(settings.sqlalchemy_url)}; broker {_redact(settings.broker_url)}"
-    )
-    console.print("no coach yet? `downswing coach create NAME` prints a token", style="dim")
+    viewer_secret(settings)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, lambda *_: stop.set())
+    handle = start_viewer(settings, host=host, port=port)
+    console.print(f"[bold]downswing[/] viewer on {host}:{handle.port}")
     try:
-        uvicorn.run(api, host=host, port=port, log_level="info")
+        while not stop.wait(0.5):
+            pass
     finally:
-        if handle is not None:
-            handle.stop()
-        worker.send_signal(signal.SIGTERM)  # warm shutdown: running jobs finish or are re-queued
-        try:
-            worker.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            worker.kill()
+        handle.stop()
+
+
+# Children are started with this interpreter, so serve works from any venv without PATH set.
+_celery = [sys.executable, "-m", "celery", "-A", "worker.celery_app"]
+_downswing = [sys.executable, "-m", "app.cli"]
+
+
+def _free_port(host: str) -> int:
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
 
 
 def _redact(url: str) -> str:
@@ -130,3 +186,7 @@ def _redact(url: str) -> str:
 
 def main() -> None:
     app()
+
+
+if __name__ == "__main__":
+    main()

@@ -6,12 +6,13 @@ import logging
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request, status
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, RedirectResponse
 from sqlalchemy.exc import OperationalError
 
 from app.api.routes import coaches, golfers, health, jobs, swings
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
+from app.web_security import WebSecurity
 
 API_PREFIX = "/api/v1"
 log = logging.getLogger(__name__)
@@ -43,6 +44,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.celery = make_celery(settings)
     app.add_middleware(BodySizeLimit, limit=settings.max_body_bytes)
+    # Added last, so outermost: its headers go on every response, the 413s and 403s included.
+    app.add_middleware(WebSecurity, docs_path=f"{API_PREFIX}/docs")
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:
@@ -57,12 +60,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (health, coaches, golfers, swings, jobs):
         app.include_router(module.router, prefix=API_PREFIX)
 
-    # ---- Dashboard (issue 5) ---------------------------------------------------------------
-    # The dashboard's router is mounted here, outside /api/v1:
-    #     from app.dashboard import router as dashboard_router
-    #     app.include_router(dashboard_router)
     from app.dashboard import router as dashboard_router
 
     app.include_router(dashboard_router)
-    # -----------------------------------------------------------------------------------------
+
+    @app.get("/", include_in_schema=False)
+    def _root() -> RedirectResponse:
+        return RedirectResponse("/dashboard/", status_code=status.HTTP_307_TEMPORARY_REDIRECT)
+
     return app
