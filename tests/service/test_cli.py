@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import re
 import signal
 import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import httpx
+import psutil
+import pytest
 
 from tests.conftest import ROOT, service_env
 from tests.service.conftest import Api, swing_csv
@@ -49,34 +54,64 @@ def test_db_upgrade_and_coach_create_print_a_working_token(tmp_path):
     api.close()
 
 
-def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
-    port = _free_port()
-    env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT="0")
-    token = _run(["coach", "create", "serve"], env).stdout.strip()
-    log = open(tmp_path / "serve.log", "w+")
+def _start_serve(tmp_path, env: dict[str, str], port: int) -> tuple[subprocess.Popen, Path]:
+    log = tmp_path / "serve.log"
     proc = subprocess.Popen(
         DOWNSWING + ["serve", "--port", str(port)],
         cwd=ROOT,
         env={**os.environ, **env},
-        stdout=log,
+        stdout=open(log, "w"),
         stderr=subprocess.STDOUT,
-        start_new_session=True,
+        start_new_session=True,  # so the test can clean up after a failing serve
     )
-    base = f"http://127.0.0.1:{port}/api/v1"
+    return proc, log
+
+
+def _wait_until(predicate, what: str, proc: subprocess.Popen, log: Path, timeout: float = 90):
+    deadline = time.monotonic() + timeout
+    while True:
+        assert proc.poll() is None, f"serve exited while waiting for {what}:\n{log.read_text()}"
+        value = predicate()
+        if value:
+            return value
+        assert time.monotonic() < deadline, f"no {what} after {timeout} s:\n{log.read_text()}"
+        time.sleep(0.2)
+
+
+def _answers(url: str) -> bool:
     try:
-        deadline = time.monotonic() + 90
-        while True:
-            assert proc.poll() is None, open(tmp_path / "serve.log").read()
-            try:
-                if httpx.get(f"{base}/health", timeout=2).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            assert time.monotonic() < deadline, open(tmp_path / "serve.log").read()
-            time.sleep(0.3)
-        out = open(tmp_path / "serve.log").read()
-        assert f"http://127.0.0.1:{port}/api/v1" in out and f"http://127.0.0.1:{port}/" in out
-        assert "viewer" in out
+        return httpx.get(url, timeout=2).status_code == 200
+    except httpx.HTTPError:
+        return False
+
+
+def _cleanup(proc: subprocess.Popen, processes: list) -> None:
+    """Whatever a failing test left: serve's group and every process it started."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    for p in processes:
+        with contextlib.suppress(psutil.Error):
+            p.kill()
+
+
+def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
+    port = _free_port()
+    env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT="0")
+    token = _run(["coach", "create", "serve"], env).stdout.strip()
+    proc, log = _start_serve(tmp_path, env, port)
+    root = f"http://127.0.0.1:{port}"
+    base = f"{root}/api/v1"
+    try:
+        _wait_until(lambda: _answers(f"{base}/health"), "API", proc, log)
+        out = log.read_text()
+        assert f"{root}/api/v1" in out
+        # The dashboard URL printed is the dashboard, and / leads there too.
+        assert f"{root}/dashboard/" in out
+        assert httpx.get(f"{root}/dashboard/login").status_code == 200
+        r = httpx.get(f"{root}/", follow_redirects=False)
+        assert r.status_code == 307 and r.headers["location"] == "/dashboard/"
+        viewer_url = re.search(r"viewer\s+(http://\S+)", out).group(1)
+        _wait_until(lambda: _answers(viewer_url), "viewer page", proc, log)
         # The worker it started runs a job.
         h = {"Authorization": f"Bearer {token}"}
         g = httpx.post(
@@ -88,26 +123,61 @@ def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
         job = httpx.post(
             f"{base}/swings/{s['id']}/jobs", json={"kind": "fit", "time_budget": 1}, headers=h
         ).json()
-        deadline = time.monotonic() + 120
-        while (status := httpx.get(f"{base}/jobs/{job['id']}", headers=h).json()["status"]) in (
-            "queued",
-            "running",
-        ):
-            assert time.monotonic() < deadline
-            time.sleep(0.3)
-        assert status == "succeeded", open(tmp_path / "serve.log").read()[-3000:]
+        status = _wait_until(
+            lambda: (
+                st
+                if (st := httpx.get(f"{base}/jobs/{job['id']}", headers=h).json()["status"])
+                not in ("queued", "running")
+                else None
+            ),
+            "finished job",
+            proc,
+            log,
+            timeout=120,
+        )
+        assert status == "succeeded", log.read_text()[-3000:]
     finally:
         proc.send_signal(signal.SIGINT)
         try:
-            proc.wait(40)
+            proc.wait(60)
         finally:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-    # The worker went down with it: nothing of the process group is left.
-    time.sleep(0.5)
+            _cleanup(proc, [])
+
+
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT", "SIGHUP", "SIGKILL"])
+def test_stopping_serve_stops_everything_it_started(tmp_path, how):
+    """A signal to the serve process alone (not its group) leaves no process it started behind:
+    API, Celery worker and its pool, viewer.  SIGKILL included: the children get the
+    parent-death signal."""
+    port = _free_port()
+    env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT=str(_free_port()))
+    proc, log = _start_serve(tmp_path, env, port)
+    serve = psutil.Process(proc.pid)
+    started: list[psutil.Process] = []
     try:
-        os.killpg(proc.pid, 0)
-        alive = True
-    except ProcessLookupError:
-        alive = False
-    assert not alive, "serve left processes behind"
+        _wait_until(lambda: _answers(f"http://127.0.0.1:{port}/api/v1/health"), "API", proc, log)
+        viewer = f"http://127.0.0.1:{env['DOWNSWING_VIEWER_PORT']}/"
+        _wait_until(lambda: _answers(viewer), "viewer", proc, log)
+        _wait_until(lambda: " ready." in log.read_text(), "worker ready", proc, log)
+
+        def worker_with_pool():
+            children = serve.children()
+            celery = [c for c in children if "celery" in " ".join(c.cmdline())]
+            return celery and celery[0].children()  # the pool process(es)
+
+        _wait_until(worker_with_pool, "worker pool", proc, log)
+        started = serve.children(recursive=True)
+        names = [" ".join(p.cmdline()) for p in started]
+
+        proc.send_signal(getattr(signal, how))
+        proc.wait(90)
+        _, alive = psutil.wait_procs(started, timeout=60)
+        assert not alive, f"left behind after {how}: {[(p.pid, p.cmdline()) for p in alive]}"
+        # ... and those were the worker, its pool and the viewer (all of them processes).
+        assert any("celery" in n for n in names) and any("viewer" in n for n in names), names
+        assert len(started) >= 3, names
+        if how != "SIGKILL":
+            assert proc.returncode == 0, log.read_text()[-3000:]
+        assert not _answers(viewer)
+    finally:
+        _cleanup(proc, started)
