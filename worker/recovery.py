@@ -1,15 +1,17 @@
-"""Recovering jobs whose worker died.
+"""Recovering jobs whose worker died, or whose broker message was lost.
 
-Runs in every worker's main process.  When the worker is ready it
+Runs in every worker's main process.  When the worker is ready it re-queues jobs ``running``
+under its own node name (it was that worker, now restarted); then, every
+``heartbeat_interval``, it
 
-* re-queues jobs ``running`` under its own node name (it was that worker, now restarted),
-* re-sends jobs still ``queued`` from before it started (their message may have been lost
-  with a dead worker, or never sent because the broker was down),
+* re-queues ``running`` jobs whose heartbeat is older than ``stale_after`` (their worker was
+  killed, its machine lost); a job re-queued more than ``job_max_attempts`` times is failed
+  instead of looping;
+* re-publishes ``queued`` jobs whose broker message is gone (:mod:`worker.reconciler`): a broker
+  restarted empty, a message never sent, or one a dead worker took with it.
 
-and then, every ``heartbeat_interval``, re-queues ``running`` jobs whose heartbeat is older than
-``stale_after`` (their worker was killed, its machine lost).  A job re-queued more than
-``job_max_attempts`` times is failed instead of looping.  Duplicated messages are harmless: only
-one delivery can claim the row (see :mod:`worker.runner`).
+Duplicated messages are harmless: only one delivery can claim the row (see
+:mod:`worker.runner`).
 """
 
 from __future__ import annotations
@@ -24,15 +26,16 @@ from sqlmodel import Session, select
 
 from app.core.config import get_settings
 from app.db import get_engine
-from app.jobs import send_job
+from app.jobs import new_task_id, send_job
 from app.models import Job, JobStatus, utcnow
+from worker.reconciler import reconcile
 
 log = logging.getLogger(__name__)
 _stop = threading.Event()
 
 
-def requeue_lost(celery, node: str | None, include_queued: bool) -> list[int]:
-    """Re-queue lost jobs once; returns their ids."""
+def requeue_lost(celery, node: str | None) -> list[int]:
+    """Re-queue the running jobs whose worker is lost, once; returns their ids."""
     settings = get_settings()
     now = utcnow()
     stale = now - dt.timedelta(seconds=settings.stale_after)
@@ -41,9 +44,10 @@ def requeue_lost(celery, node: str | None, include_queued: bool) -> list[int]:
     )
     if node is not None:
         lost = or_(lost, and_(Job.status == JobStatus.running, Job.worker == node))
-    requeued: list[int] = []
+    requeued: list[tuple[int, str]] = []
     with Session(get_engine(settings)) as s:
         for job in s.exec(select(Job).where(lost)).all():
+            task_id = new_task_id(job.id)
             if job.attempts >= settings.job_max_attempts:
                 values = dict(
                     status=JobStatus.failed,
@@ -52,7 +56,11 @@ def requeue_lost(celery, node: str | None, include_queued: bool) -> list[int]:
                     "was lost each time",
                 )
             else:
-                values = dict(status=JobStatus.queued, message="re-queued: its worker was lost")
+                values = dict(
+                    status=JobStatus.queued,
+                    task_id=task_id,
+                    message="re-queued: its worker was lost",
+                )
             # Conditional on the row being unchanged since we read it, against a racing worker.
             n = s.exec(
                 update(Job)
@@ -63,30 +71,29 @@ def requeue_lost(celery, node: str | None, include_queued: bool) -> list[int]:
             ).rowcount
             s.commit()
             if n and values["status"] == JobStatus.queued:
-                requeued.append(job.id)
-        if include_queued:
-            cutoff = now - dt.timedelta(seconds=1)
-            requeued += s.exec(
-                select(Job.id).where(Job.status == JobStatus.queued, Job.created_at < cutoff)
-            ).all()
-    for job_id in requeued:
-        send_job(celery, job_id)
+                requeued.append((job.id, task_id))
+    for job_id, task_id in requeued:
+        send_job(celery, job_id, task_id)
     if requeued:
-        log.warning("re-queued jobs %s", requeued)
-    return requeued
+        log.warning("re-queued jobs %s", [job_id for job_id, _ in requeued])
+    return [job_id for job_id, _ in requeued]
 
 
 def _watch(celery, node: str) -> None:
     settings = get_settings()
-    try:
-        requeue_lost(celery, node, include_queued=True)
-    except Exception:
-        log.exception("recovery at start failed")
-    while not _stop.wait(settings.heartbeat_interval):
+    mine: str | None = node  # at start: also the jobs this node name held before a restart
+    while True:
         try:
-            requeue_lost(celery, None, include_queued=False)
+            requeue_lost(celery, mine)
         except Exception:
             log.exception("recovery pass failed")
+        mine = None
+        try:
+            reconcile(celery, settings)
+        except Exception as exc:  # noqa: BLE001 - broker or database away: the next pass retries
+            log.warning("reconciling queued jobs with the broker failed: %r", exc)
+        if _stop.wait(settings.heartbeat_interval):
+            return
 
 
 @worker_ready.connect
