@@ -1,4 +1,4 @@
-# One image for every service role: api, worker, migrations (the command differs).
+# One image for every service role: api, worker, viewer, migrations (the command differs).
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 \
@@ -18,5 +18,5 @@ RUN pip install --no-deps -e . && useradd --create-home downswing && mkdir -p /d
     && chown downswing /data
 USER downswing
 
-EXPOSE 8000
+EXPOSE 8000 8080
 CMD ["uvicorn", "--factory", "app.main:create_app", "--host", "0.0.0.0", "--port", "8000"]

@@ -1,5 +1,7 @@
-# Scale-out deployment: PostgreSQL, Redis, one-shot migrations, the API, and workers
-# (`docker-compose up --scale worker=4`).  Set DOWNSWING_ADMIN_TOKEN in the environment or .env.
+# Scale-out deployment: PostgreSQL, Redis, one-shot migrations, the API, workers and the 3-D
+# viewer (`docker-compose up --scale worker=4`).  Set DOWNSWING_ADMIN_TOKEN in the environment or
+# .env; set DOWNSWING_VIEWER_PUBLIC_URL when browsers reach the viewer by another address than
+# http://<dashboard host>:8080.
 version: "3.8"
 
 x-downswing-env: &downswing-env
@@ -8,6 +10,10 @@ x-downswing-env: &downswing-env
   DOWNSWING_ADMIN_TOKEN: ${DOWNSWING_ADMIN_TOKEN:-}
   # The migrations service applies the schema once; api and workers must not race it.
   DOWNSWING_AUTO_MIGRATE: "false"
+  # The key that signs 3-D viewer links, shared by the API processes and the viewer.  Left
+  # unset, the first of them to start generates one in the shared volume (DATA_DIR).
+  DOWNSWING_VIEWER_SECRET: ${DOWNSWING_VIEWER_SECRET:-}
+  DOWNSWING_VIEWER_PUBLIC_URL: ${DOWNSWING_VIEWER_PUBLIC_URL:-}
 
 services:
   postgres:
@@ -51,6 +57,8 @@ services:
     command: ["uvicorn", "--factory", "app.main:create_app", "--host", "0.0.0.0", "--port", "8000",
               "--workers", "2"]
     environment: *downswing-env
+    volumes:
+      - shared:/data
     ports:
       - "8000:8000"
     depends_on:
@@ -86,6 +94,28 @@ services:
     stop_grace_period: 60s
     restart: unless-stopped
 
+  viewer:
+    image: downswing:latest
+    # The 3-D viewer: opens the signed links any API process hands out, checking each against
+    # the database.  One process serves every tab (each gets its own scene).
+    command: ["downswing", "viewer", "--host", "0.0.0.0", "--port", "8080"]
+    environment: *downswing-env
+    volumes:
+      - shared:/data
+    ports:
+      - "8080:8080"
+    depends_on:
+      migrations:
+        condition: service_completed_successfully
+    healthcheck:
+      test: ["CMD", "python", "-c",
+             "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8080/', timeout=3)"]
+      interval: 10s
+      timeout: 5s
+      retries: 10
+    restart: unless-stopped
+
 volumes:
   pgdata:
   redisdata:
+  shared:

@@ -41,10 +41,10 @@ def test_docker_compose_config_is_valid():
         ).stdout
     )
     services = config["services"]
-    assert set(services) == {"postgres", "redis", "migrations", "api", "worker"}
-    for name in ("postgres", "redis", "api", "worker"):
+    assert set(services) == {"postgres", "redis", "migrations", "api", "worker", "viewer"}
+    for name in ("postgres", "redis", "api", "worker", "viewer"):
         assert "healthcheck" in services[name], name
-    for name in ("api", "worker"):
+    for name in ("api", "worker", "viewer"):
         env = services[name]["environment"]
         assert env["DOWNSWING_REDIS_URL"].startswith("redis://redis")
         assert env["DOWNSWING_DATABASE_URL"].startswith("postgresql+psycopg://")
@@ -54,6 +54,30 @@ def test_docker_compose_config_is_valid():
         )
     assert "replicas" not in services["worker"].get("deploy", {})  # scalable with --scale
     assert "container_name" not in services["worker"]
+    # The viewer is its own service on a published port, bound to every interface in its
+    # container, and it shares the link-signing key with the API (setting, or shared volume).
+    viewer = services["viewer"]
+    assert viewer["command"][:2] == ["downswing", "viewer"]
+    assert viewer["command"][viewer["command"].index("--host") + 1] == "0.0.0.0"
+    port = viewer["command"][viewer["command"].index("--port") + 1]
+    assert any(str(p["target"]) == port and p.get("published") for p in viewer["ports"])
+    for name in ("api", "viewer"):
+        assert "DOWNSWING_VIEWER_SECRET" in services[name]["environment"]
+        assert "DOWNSWING_VIEWER_PUBLIC_URL" in services[name]["environment"]
+        assert "/data" in _mounts(services[name]).values(), name
+    assert _mounts(services["api"]) == _mounts(services["viewer"])
+
+
+def _mounts(service: dict) -> dict[str, str]:
+    """Volume source -> target, from the long or the short syntax docker-compose prints."""
+    out = {}
+    for v in service.get("volumes", []):
+        if isinstance(v, str):
+            source, target = v.split(":")[:2]
+        else:
+            source, target = v["source"], v["target"]
+        out[source] = target
+    return out
 
 
 def _schema_diff(url: str) -> list:
