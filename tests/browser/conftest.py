@@ -104,20 +104,26 @@ def gmh() -> tuple[dict, dict, dict]:
 
 
 # -- the viewer on its own ---------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def viewer(gmh, tmp_path_factory):
+def scene_of_gmh(gmh, title: str):
+    """The viewer's scene of G. M. Hunt's fitted and near-optimal swings, under ``title``."""
     from app.viewer.scene import build_scene
-    from app.viewer.server import start_viewer
 
     best, optimal, cols = gmh
-    phi = best["parameters"]["phi"]
     recording = {
         "t": cols["t"],
         "wrist": np.c_[cols["wrist_y"], cols["wrist_z"]],
         "club": np.c_[cols["club_y"], cols["club_z"]],
     }
-    scene = build_scene("G. M. Hunt (paper's vector)", phi, recording, best, optimal)
-    scenes = {(1, 7): scene}  # (coach, swing): what the database would grant
+    return build_scene(title, best["parameters"]["phi"], recording, best, optimal)
+
+
+@pytest.fixture(scope="module")
+def viewer(gmh, tmp_path_factory):
+    from app.viewer.server import start_viewer
+
+    scenes = {
+        (1, 7): scene_of_gmh(gmh, "G. M. Hunt (paper's vector)")
+    }  # (coach, swing): what the database would grant
 
     def load(grant):
         if (grant.coach_id, grant.swing_id) not in scenes:

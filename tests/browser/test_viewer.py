@@ -168,3 +168,43 @@ def test_a_link_without_a_valid_token_shows_nothing(page, viewer):
     page.goto(f"http://127.0.0.1:{port}/")
     page.get_by_text("This viewer link is not valid").wait_for(timeout=20_000)
     assert len(viewer.views()) == n
+
+
+# Markup a golfer's name or a swing's label might carry: script on the viewer's origin if it
+# reached viser's markdown as HTML, a javascript: link, a markdown image fetched from elsewhere.
+PAYLOAD = (
+    'Eve <img src=x onerror="window.__xss = 1"> '
+    '<iframe srcdoc="<script>parent.__xss = 2</script>"></iframe> '
+    "[tap](javascript:window.__xss=3) ![t](http://127.0.0.1:9/t.png) **bold** `code` {x}"
+)
+
+
+def test_user_text_shows_as_text_and_runs_nothing(page, viewer, gmh):
+    from tests.browser.conftest import scene_of_gmh
+
+    viewer.scenes[1, 8] = scene_of_gmh(gmh, title=PAYLOAD)
+    try:
+        view = open_view(page, viewer, swing_id=8)
+        page.get_by_text("torques and speeds").first.wait_for(timeout=20_000)
+        assert view.scene.title == PAYLOAD
+        panel = page.get_by_test_id("floating-panel")
+        assert PAYLOAD in panel.inner_text()
+        assert page.evaluate("() => window.__xss") is None
+        for selector in ("iframe", "img[src='x']", "a[href^='javascript']", "img[src^='http']"):
+            assert panel.locator(selector).count() == 0, selector
+    finally:
+        del viewer.scenes[1, 8]
+
+
+def test_an_open_view_closes_when_its_grant_no_longer_holds(page, viewer, gmh):
+    from tests.browser.conftest import scene_of_gmh
+
+    viewer.scenes[1, 9] = scene_of_gmh(gmh, title="Soon deleted")
+    view = open_view(page, viewer, swing_id=9)
+    page.get_by_text("Soon deleted").wait_for(timeout=20_000)
+    assert viewer.recheck() == []  # still granted: nothing closes
+    del viewer.scenes[1, 9]  # as when the swing is deleted, or changes hands
+    assert viewer.recheck() == [view.client.client_id]
+    page.get_by_text("This viewer link is not valid").wait_for(timeout=20_000)
+    assert page.get_by_text("Soon deleted").count() == 0
+    assert view not in viewer.views()
