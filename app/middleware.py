@@ -52,25 +52,27 @@ class BodySizeLimit:
         await self.app(scope, replay, send)
 
     async def _reject(self, send: Send) -> None:
-        body = json.dumps(
+        detail = [
             {
-                "detail": [
-                    {
-                        "loc": ["body"],
-                        "type": "too_large",
-                        "msg": f"request body larger than {self.limit} bytes",
-                    }
-                ]
+                "loc": ["body"],
+                "type": "too_large",
+                "msg": f"request body larger than {self.limit} bytes",
             }
-        ).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": 413,
-                "headers": [
-                    (b"content-type", b"application/json"),
-                    (b"content-length", str(len(body)).encode()),
-                ],
-            }
-        )
-        await send({"type": "http.response.body", "body": body})
+        ]
+        await send_json(send, 413, {"detail": detail})
+
+
+async def send_json(send: Send, status: int, payload: object) -> None:
+    """Answer with ``payload`` as JSON from inside an ASGI middleware, before the app runs."""
+    body = json.dumps(payload).encode()
+    await send(
+        {
+            "type": "http.response.start",
+            "status": status,
+            "headers": [
+                (b"content-type", b"application/json"),
+                (b"content-length", str(len(body)).encode()),
+            ],
+        }
+    )
+    await send({"type": "http.response.body", "body": body})

@@ -20,11 +20,12 @@ and still nothing from another origin.
 
 from __future__ import annotations
 
-import json
 from urllib.parse import urlsplit
 
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.middleware import send_json
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 PROTECTED_PREFIX = "/dashboard"
@@ -110,17 +111,5 @@ class WebSecurity:
 
 
 async def _refuse(send: Send, reason: str) -> None:
-    body = json.dumps(
-        {"detail": f"cross-site request refused: {reason}. Use the dashboard's own pages."}
-    ).encode()
-    await send(
-        {
-            "type": "http.response.start",
-            "status": 403,
-            "headers": [
-                (b"content-type", b"application/json"),
-                (b"content-length", str(len(body)).encode()),
-            ],
-        }
-    )
-    await send({"type": "http.response.body", "body": body})
+    detail = f"cross-site request refused: {reason}. Use the dashboard's own pages."
+    await send_json(send, 403, {"detail": detail})

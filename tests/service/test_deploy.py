@@ -113,6 +113,13 @@ def test_migrations_upgrade_downgrade_and_match_the_models(request, tmp_path, ba
     assert _schema_diff(settings.sqlalchemy_url) == []
 
 
+INSERT_SWING = sa.text(
+    "INSERT INTO swing (golfer_id, coach_id, recorded_on, club, label, source, n_samples,"
+    " duration_s, has_shoulder, samples, created_at) VALUES"
+    " (1, 1, '2024-05-01', '', '', 'csv', 2, 0.1, 0, x'00', :t)"
+)
+
+
 def test_migration_0002_keeps_every_row_and_stops_id_reuse_on_sqlite(tmp_path):
     """Rebuilding the SQLite tables (batch mode) must not cascade-delete children."""
     from alembic import command
@@ -138,11 +145,7 @@ def test_migration_0002_keeps_every_row_and_stops_id_reuse_on_sqlite(tmp_path):
         )
         for _ in range(2):
             conn.execute(
-                sa.text(
-                    "INSERT INTO swing (golfer_id, coach_id, recorded_on, club, label, source,"
-                    " n_samples, duration_s, has_shoulder, samples, created_at) VALUES"
-                    " (1, 1, '2024-05-01', '', '', 'csv', 2, 0.1, 0, x'00', :t)"
-                ),
+                INSERT_SWING,
                 {"t": now},
             )
         conn.execute(
@@ -173,11 +176,7 @@ def test_migration_0002_keeps_every_row_and_stops_id_reuse_on_sqlite(tmp_path):
     with engine.begin() as conn:
         conn.execute(sa.text("DELETE FROM swing WHERE id = 2"))
         conn.execute(
-            sa.text(
-                "INSERT INTO swing (golfer_id, coach_id, recorded_on, club, label, source,"
-                " n_samples, duration_s, has_shoulder, samples, created_at) VALUES"
-                " (1, 1, '2024-05-01', '', '', 'csv', 2, 0.1, 0, x'00', :t)"
-            ),
+            INSERT_SWING,
             {"t": now},
         )
         assert conn.execute(sa.text("SELECT max(id) FROM swing")).scalar() == 3

@@ -14,12 +14,8 @@ from app.models import Result
 from tests.service.conftest import Api, swing_csv
 
 
-def test_deleted_golfer_swing_and_job_ids_are_not_reused(backend_api: Api):
-    api = backend_api
-    token = api.coach("first")
-    golfer = api.golfer(token)
-    swing = api.upload_csv(token, golfer["id"], swing_csv())
-    job = api.job(token, swing["id"], kind="fit", time_budget=1.0)
+def _result(api: Api, token: str, golfer: dict, swing: dict, job: dict) -> int:
+    """A result row for ``job`` (as a worker would store it); returns its id."""
     with Session(get_engine(api.settings)) as s:
         result = Result(
             job_id=job["id"],
@@ -31,7 +27,16 @@ def test_deleted_golfer_swing_and_job_ids_are_not_reused(backend_api: Api):
         )
         s.add(result)
         s.commit()
-        result_id = result.id
+        return result.id
+
+
+def test_deleted_golfer_swing_and_job_ids_are_not_reused(backend_api: Api):
+    api = backend_api
+    token = api.coach("first")
+    golfer = api.golfer(token)
+    swing = api.upload_csv(token, golfer["id"], swing_csv())
+    job = api.job(token, swing["id"], kind="fit", time_budget=1.0)
+    result_id = _result(api, token, golfer, swing, job)
 
     # Newest rows deleted: the swing (its job and result go with it), then the golfer.
     assert api.request("DELETE", f"/swings/{swing['id']}", token).status_code == 204
@@ -41,18 +46,7 @@ def test_deleted_golfer_swing_and_job_ids_are_not_reused(backend_api: Api):
     golfer2 = api.golfer(other)
     swing2 = api.upload_csv(other, golfer2["id"], swing_csv())
     job2 = api.job(other, swing2["id"], kind="fit", time_budget=1.0)
-    with Session(get_engine(api.settings)) as s:
-        result2 = Result(
-            job_id=job2["id"],
-            swing_id=swing2["id"],
-            golfer_id=golfer2["id"],
-            coach_id=api.request("GET", "/coaches/me", other).json()["id"],
-            kind="fit",
-            arrays=b"",
-        )
-        s.add(result2)
-        s.commit()
-        assert result2.id > result_id
+    assert _result(api, other, golfer2, swing2, job2) > result_id
     assert golfer2["id"] > golfer["id"]
     assert swing2["id"] > swing["id"]
     assert job2["id"] > job["id"]
