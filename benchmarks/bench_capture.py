@@ -108,7 +108,8 @@ def main() -> None:
             for k in REPORTED
         )
         print(
-            f"{label:9s} {r['samples']:7d} {r['fit_s']:6.2f} {r['fit_s'] / base['fit_s']:6.2f} {r['simulations']:11d}   {ratios}"
+            f"{label:9s} {r['samples']:7d} {r['fit_s']:6.2f} {r['fit_s'] / base['fit_s']:6.2f} "
+            f"{r['simulations']:11d}   {ratios}"
         )
 
 
