@@ -101,7 +101,10 @@ def main() -> None:
         f"{'' if cap_s / csv_s <= FIT_RATIO_TARGET else '  OVER'}"
     )
     base = rates["10 ms"]
-    print("sampling   samples  fit s  ratio  simulations   sigma / sigma(10 ms): " + " ".join(REPORTED))
+    print(
+        "sampling   samples  fit s  ratio  simulations   sigma / sigma(10 ms): "
+        + " ".join(REPORTED)
+    )
     for label, r in rates.items():
         ratios = " ".join(
             f"{r['sigma'][k] / base['sigma'][k]:.2f}" if r["sigma"][k] and base["sigma"][k] else "-"
