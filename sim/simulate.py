@@ -217,9 +217,15 @@ class SwingResult:
 
 def history_to_json(hist: Mapping[str, np.ndarray]) -> dict[str, list[float | None]]:
     """History arrays as lists, NaN as None, rounded to 1 µm / 0.1 mN m precision."""
-    return {
-        k: [None if not np.isfinite(x) else round(float(x), 7) for x in v] for k, v in hist.items()
-    }
+    out: dict[str, list[float | None]] = {}
+    for k, v in hist.items():
+        # Rounded as arrays: a what-if converts a history per slider move.
+        a = np.round(np.asarray(v, dtype=float), 7)
+        values: list[float | None] = a.tolist()
+        if not np.isfinite(a).all():
+            values = [x if x is not None and np.isfinite(x) else None for x in values]
+        out[k] = values
+    return out
 
 
 def sample_times(t_end: float, sample: float) -> np.ndarray:
