@@ -32,6 +32,20 @@ LABELS: dict[str, tuple[str, str]] = {
 }
 
 
+#: History channels a what-if returns (docs/sim-api.md): the positions the 3-D swing is drawn
+#: from, the speeds and torques charted, and the angular speeds of the kinematic sequence.
+#: The joint angles and rates a fit stores are left out to keep a slider's answer small.
+HISTORY_KEYS = (
+    "t",
+    *(f"{p}_{a}" for p in ("shoulder", "wrist", "shaft", "head") for a in ("y", "z")),
+    "head_speed",
+    "wrist_speed",
+    "tau_s",
+    "tau_a",
+    "tau_w",
+)
+
+
 @dataclass(frozen=True)
 class Slider:
     """The range a what-if accepts for one timing parameter (SI), and what it is."""
@@ -158,7 +172,9 @@ def what_if(
         impact_speed=swing.impact_speed if swing.reached_ball else None,
         impact_time=swing.impact_time if swing.reached_ball else None,
         shoulder_impact=shoulder,
-        history=history_to_json(swing.history),
+        history=history_to_json(
+            {k: v for k, v in swing.history.items() if k in HISTORY_KEYS or k.startswith("omega_")}
+        ),
         message=""
         if swing.reached_ball
         else f"this timing never brings the club to the ball within t_max = "

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from app.viewer_scene import HISTORY_KEYS, motion_from_history
 from sim.models import ParameterError
 from sim.presets import preset
+from sim.sequence import kinematic_sequence
 from sim.simulate import simulate
 from sim.whatif import check_changes, sliders, timing_names, what_if
 
@@ -41,6 +42,9 @@ def test_strengths_and_body_are_held_and_the_history_drives_the_3d_view():
     motion = motion_from_history("what-if", r.history, PARAMS["phi"])
     assert motion.points.shape == (len(r.history["t"]), 5, 3)
     assert r.shoulder_impact is not None and math.isfinite(r.shoulder_impact)
+    # The angular speeds come along, so the kinematic-sequence chart follows the slider too.
+    seq = kinematic_sequence(r.history)
+    assert [s.name for s in seq.segments] == ["shoulders", "arms", "club"]
     d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
     assert d["impact_speed"] == r.impact_speed and d["message"] == ""
 
