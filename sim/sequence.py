@@ -81,6 +81,23 @@ class KinematicSequence:
         times = [s.peak_time for s in self.segments]
         return [b - a for a, b in pairwise(times)]
 
+    def summary(self) -> str:
+        """One plain sentence: when each segment peaks, and whether in order from the body out
+        (times to the millisecond, s)."""
+        peaks = ", ".join(f"{s.name} at {s.peak_time:.3f} s" for s in self.segments)
+        if self.proximal_to_distal:
+            return f"Peaks: {peaks}: in order, from the body outward."
+        late = [
+            (inner, outer)
+            for inner, outer in pairwise(self.segments)
+            if outer.peak_time < inner.peak_time
+        ]
+        inner, outer = late[0]
+        return (
+            f"Peaks: {peaks}: the {inner.name} peak after the {outer.name}, "
+            f"{1e3 * (inner.peak_time - outer.peak_time):.0f} ms late."
+        )
+
     def segment(self, name: str) -> SegmentSpeed:
         for s in self.segments:
             if s.name == name:
@@ -95,6 +112,7 @@ class KinematicSequence:
             "order": self.order,
             "proximal_to_distal": self.proximal_to_distal,
             "gaps": self.gaps,
+            "summary": self.summary(),
         }
 
 

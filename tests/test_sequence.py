@@ -52,6 +52,12 @@ def test_fit_and_near_optimal_sequences_differ_as_the_physics_says(stored):
     assert not fit.proximal_to_distal and fit.order[-1] == "arms"
     assert best.proximal_to_distal and best.order == ["shoulders", "arms", "club"]
     assert best.segment("club").peak_omega > fit.segment("club").peak_omega
+    assert best.summary() == (
+        "Peaks: shoulders at 0.135 s, arms at 0.185 s, club at 0.257 s: in order, from the body "
+        "outward."
+    )
+    late = 1e3 * (fit.segment("arms").peak_time - fit.segment("club").peak_time)
+    assert fit.summary().endswith(f"the arms peak after the club, {late:.0f} ms late.")
 
 
 def test_peak_times_agree_with_a_finely_sampled_swing(stored):

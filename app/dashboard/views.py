@@ -2,34 +2,90 @@
 
 from __future__ import annotations
 
+import datetime as dt
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from markupsafe import Markup
 
-from app.dashboard.charts import Series, line_chart
+from app.dashboard.charts import (
+    BLACK,
+    BLUE,
+    GREEN,
+    ORANGE,
+    PURPLE,
+    VERMILLION,
+    Mark,
+    Series,
+    empty_chart,
+    heatmap_chart,
+    line_chart,
+    nice_ticks,
+)
 from app.dashboard.data import SwingBundle
 from app.schemas import SessionPoint
 
 STRENGTHS = (("tau_smx", "τ_smx shoulders"), ("tau_amx", "τ_amx arms"), ("tau_wmx", "τ_wmx wrists"))
-FIT_COLOUR, OPT_COLOUR = "#1e50e6", "#e0781e"
+#: The fit solid blue, the near-optimal swing dashed vermillion, on every chart.
+FIT_COLOUR, OPT_COLOUR = BLUE, VERMILLION
+#: Shoulders, arms, club: the same colour and marker wherever a segment is drawn.
+SEGMENT_STYLE = {"shoulders": (BLUE, "round"), "arms": (ORANGE, "square"), "club": (GREEN, "ring")}
+#: Up to this many sessions a trend labels every point with its value (beyond, hover shows it)
+#: and ticks every session's date.
+LABELLED_SESSIONS = 3
+DATED_SESSIONS = 8
 # A parameter whose standard deviation exceeds this fraction of its value is flagged, even if
 # the fit did not list it as poorly identified.
 LOOSE_FRACTION = 0.25
 
 
+def _session_axis(
+    dates: Sequence[dt.date],
+) -> tuple[list[float], list[tuple[float, str]], tuple[float, float]]:
+    """x of each session (days since the first; same-day sessions a hair apart, in order), the
+    date ticks and the span drawn (padded so that no point sits on the plot's edge)."""
+    first = dates[0]
+    days = [(d - first).days + i * 1e-3 for i, d in enumerate(dates)]
+    span = days[-1] - days[0]
+    pad = max(0.5, 0.08 * span)
+    fmt = "%d %b %Y" if len(set(dates)) == 1 or dates[0].year != dates[-1].year else "%d %b"
+    if len(set(dates)) <= DATED_SESSIONS:
+        seen: dict[dt.date, float] = {}
+        for d, x in zip(dates, days):
+            seen.setdefault(d, x)
+        ticks = [(x, f"{d:{fmt}}") for d, x in seen.items()]
+    else:
+        ticks = [
+            (v, f"{first + dt.timedelta(days=v):{fmt}}")
+            for v in nice_ticks(days[0], days[-1], 5)
+            if days[0] - pad <= v <= days[-1] + pad
+        ]
+    return days, ticks, (days[0] - pad, days[-1] + pad)
+
+
 def golfer_trend_charts(sessions: list[SessionPoint]) -> list[Markup]:
+    """The strength and speed trends over a golfer's sessions.  One session is a set of
+    labelled points over its date, not an empty axis."""
     if not sessions:
         return []
-    first = sessions[0].date
-    days = [
-        (s.date - first).days + i * 1e-3 for i, s in enumerate(sessions)
-    ]  # same-day sessions stay in order
-    x_label = f"days since {first:%d %b %Y}"
+    days, ticks, domain = _session_axis([s.date for s in sessions])
+    label = len(sessions) <= LABELLED_SESSIONS
+    x_label = "session date"
     strengths = [
-        Series(label, days, [_num(s.strengths.get(key)) for s in sessions], colour=c, dots=True)
-        for (key, label), c in zip(STRENGTHS, ("#e0781e", "#1e50e6", "#14aa3c"))
+        Series(
+            name,
+            days,
+            [_num(s.strengths.get(key)) for s in sessions],
+            colour=colour,
+            dots=True,
+            shape=shape,
+            labels=label,
+        )
+        for (key, name), (colour, shape) in zip(
+            STRENGTHS, ((BLUE, "round"), (ORANGE, "square"), (GREEN, "ring"))
+        )
     ]
     speeds = [
         Series(
@@ -38,6 +94,7 @@ def golfer_trend_charts(sessions: list[SessionPoint]) -> list[Markup]:
             [_num(s.impact_speed) for s in sessions],
             colour=FIT_COLOUR,
             dots=True,
+            labels=label,
         ),
         Series(
             "near-optimal speed",
@@ -46,6 +103,8 @@ def golfer_trend_charts(sessions: list[SessionPoint]) -> list[Markup]:
             colour=OPT_COLOUR,
             dashed=True,
             dots=True,
+            shape="square",
+            labels=label,
         ),
     ]
     return [
@@ -55,9 +114,20 @@ def golfer_trend_charts(sessions: list[SessionPoint]) -> list[Markup]:
             x_label=x_label,
             y_label="torque (N m)",
             chart_id="trend-strengths",
+            y_unit="N m",
+            x_ticks=ticks,
+            x_domain=domain,
+            y_zero=True,
         ),
         line_chart(
-            speeds, title="Impact speed", x_label=x_label, y_label="m/s", chart_id="trend-speed"
+            speeds,
+            title="Impact speed",
+            x_label=x_label,
+            y_label="club-head speed at impact (m/s)",
+            chart_id="trend-speed",
+            y_unit="m/s",
+            x_ticks=ticks,
+            x_domain=domain,
         ),
     ]
 
@@ -67,11 +137,15 @@ def _num(v: Any) -> float:
 
 
 def _history_series(
-    history: dict[str, list[float]] | None, key: str, name: str, colour: str, dashed: bool
+    history: Mapping[str, Any] | None,
+    key: str,
+    name: str,
+    colour: str,
+    dashed: bool,
 ) -> list[Series]:
     if not history or key not in history:
         return []
-    return [Series(name, history["t"], history[key], colour=colour, dashed=dashed)]
+    return [Series(name, list(history["t"]), list(history[key]), colour=colour, dashed=dashed)]
 
 
 def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
@@ -83,8 +157,8 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
     fitted = (bundle.fit or {}).get("fitted")
     if fitted:
         pos += [
-            Series("fitted wrist", fitted["wrist_y"], fitted["wrist_z"], colour="#555555"),
-            Series("fitted club head", fitted["head_y"], fitted["head_z"], colour=FIT_COLOUR),
+            Series("fitted wrist", list(fitted["wrist_y"]), list(fitted["wrist_z"]), colour=GREEN),
+            Series("fitted club head", list(fitted["head_y"]), list(fitted["head_z"]), colour=BLUE),
         ]
     # Measured points last, so the fitted lines do not hide them.
     pos += [
@@ -92,15 +166,16 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
             "recorded wrist",
             rec["wrist"][:, 0].tolist(),
             rec["wrist"][:, 1].tolist(),
-            colour="#111111",
+            colour=BLACK,
             markers=True,
         ),
         Series(
             "recorded club head",
             rec["club"][:, 0].tolist(),
             rec["club"][:, 1].tolist(),
-            colour="#d01414",
+            colour=ORANGE,
             markers=True,
+            shape="square",
         ),
     ]
     charts["positions"] = line_chart(
@@ -108,8 +183,8 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
         title="Measured and fitted positions in the swing plane",
         x_label="y toward target (m)",
         y_label="z up the plane (m)",
-        width=560,
-        height=420,
+        x_unit="m",
+        y_unit="m",
         equal_aspect=True,
         chart_id="positions",
     )
@@ -121,16 +196,142 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
         series = _history_series(fit_h, key, "fit", FIT_COLOUR, False)
         series += _history_series(opt_h, key, "near-optimal", OPT_COLOUR, True)
         charts[key] = line_chart(
-            series, title=name, x_label="t (s)", y_label="N m", chart_id=f"torque-{key}"
+            series,
+            title=name,
+            x_label="time from the start of the downswing (s)",
+            y_label="torque (N m)",
+            x_unit="s",
+            y_unit="N m",
+            chart_id=f"torque-{key}",
         )
     speed = _history_series(fit_h, "head_speed", "club head, fit", FIT_COLOUR, False)
-    speed += _history_series(fit_h, "wrist_speed", "wrist, fit", "#14aa3c", False)
+    speed += _history_series(fit_h, "wrist_speed", "wrist, fit", GREEN, False)
     speed += _history_series(opt_h, "head_speed", "club head, near-optimal", OPT_COLOUR, True)
-    speed += _history_series(opt_h, "wrist_speed", "wrist, near-optimal", "#c814c8", True)
+    speed += _history_series(opt_h, "wrist_speed", "wrist, near-optimal", PURPLE, True)
     charts["speed"] = line_chart(
-        speed, title="Club-head and wrist speed", x_label="t (s)", y_label="m/s", chart_id="speed"
+        speed,
+        title="Club-head and wrist speed",
+        x_label="time from the start of the downswing (s)",
+        y_label="speed (m/s)",
+        x_unit="s",
+        y_unit="m/s",
+        chart_id="speed",
     )
+    charts.update(sequence_charts(fit_h, opt_h))
     return charts
+
+
+def sequence_charts(
+    fit_history: Mapping[str, Any] | None, optimal_history: Mapping[str, Any] | None
+) -> dict[str, Markup]:
+    """The kinematic sequence of the fit and of the near-optimal swing, on one speed scale,
+    each segment's peak marked with its time (``sequence_fit``, ``sequence_opt``)."""
+    from sim.sequence import SequenceError, kinematic_sequence
+
+    found = {}
+    for key, history in (("sequence_fit", fit_history), ("sequence_opt", optimal_history)):
+        if history:
+            try:
+                found[key] = kinematic_sequence(history)
+            except SequenceError as exc:
+                found[key] = str(exc)
+    peak = max(
+        (s.peak_omega for q in found.values() if not isinstance(q, str) for s in q.segments),
+        default=0.0,
+    )
+    charts = {}
+    titles = {
+        "sequence_fit": "Kinematic sequence, fit",
+        "sequence_opt": "Kinematic sequence, near-optimal",
+    }
+    for key, seq in found.items():
+        chart_id = key.replace("_", "-")
+        if isinstance(seq, str):
+            charts[key] = empty_chart(chart_id, titles[key], seq)
+            continue
+        dashed = key == "sequence_opt"
+        series = [
+            Series(
+                s.name,
+                seq.t.tolist(),
+                s.omega.tolist(),
+                colour=SEGMENT_STYLE[s.name][0],
+                dashed=dashed,
+            )
+            for s in seq.segments
+        ]
+        marks = [
+            Mark(s.peak_time, s.peak_omega, f"{s.peak_time:.3f} s", SEGMENT_STYLE[s.name][0])
+            for s in seq.segments
+        ]
+        charts[key] = line_chart(
+            series,
+            title=titles[key],
+            x_label="time from the start of the downswing (s)",
+            y_label="angular speed (rad/s)",
+            x_unit="s",
+            y_unit="rad/s",
+            chart_id=chart_id,
+            y_zero=True,
+            y_domain=(0.0, peak),
+            marks=marks,
+            caption=seq.summary(),
+        )
+    return charts
+
+
+SYMBOLS = {
+    "t_w": "t_w",
+    "tau_a1": "τ_a1",
+    "t_s": "t_s",
+    "t_a": "t_a",
+    "tau_s2": "τ_s2",
+    "tau_a2": "τ_a2",
+    "tau_a0": "τa0",
+}
+
+
+def _amount(v: float, axis: Mapping[str, Any]) -> str:
+    """A parameter value with its unit: times to the millisecond, the rest to 4 digits."""
+    unit = axis.get("unit", "")
+    text = f"{v:.3f}" if unit == "s" else f"{v:.4g}"
+    return f"{text} {unit}".strip()
+
+
+def landscape_chart(landscape: Mapping[str, Any]) -> Markup:
+    """The speed landscape (:meth:`sim.landscape.Landscape.to_dict`) as a heat map, with the
+    timing margin in words."""
+    names = {
+        "t_w": "wrist release t_w (s)",
+        "tau_a1": "arm-torque rate τ_a1 (N m/s, log scale)",
+        "t_s": "shoulder slope start t_s (s)",
+        "t_a": "arm slope start t_a (s)",
+        "tau_s2": "late shoulder slope τ_s2 (N m/s)",
+        "tau_a2": "late arm slope τ_a2 (N m/s)",
+        "tau_a0": "starting arm torque τa0 (N m)",
+    }
+    x, y = landscape["x"], landscape["y"]
+    margin = landscape.get("margin")
+    caption = ""
+    if margin:
+        spans = [
+            f"{SYMBOLS.get(axis['name'], axis['name'])} {_amount(lo, axis)}–{_amount(hi, axis)}"
+            for axis, (lo, hi) in ((x, margin["x"]), (y, margin["y"]))
+        ]
+        where = "along the shoulder line" if landscape.get("shoulder_constraint") else "on the map"
+        caption = (
+            f"Within {100 * (1 - margin['fraction']):.0f} % of the best speed {where}: "
+            f"{spans[0]}, {spans[1]}.  A wide window forgives a mistimed swing; a narrow one "
+            "does not."
+        )
+    return heatmap_chart(
+        landscape,
+        x_label=names.get(x["name"], x["name"]),
+        y_label=names.get(y["name"], y["name"]),
+        x_symbol=SYMBOLS.get(x["name"], x["name"]),
+        y_symbol=SYMBOLS.get(y["name"], y["name"]),
+        caption=caption,
+    )
 
 
 @dataclass
