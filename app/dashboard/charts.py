@@ -123,27 +123,39 @@ def nice_ticks(lo: float, hi: float, target: int = 5) -> list[float]:
         half = 0.5 * abs(lo) if lo else 0.5
         lo, hi = lo - half, hi + half
     step = _step(hi - lo, target)
-    first = math.floor(lo / step + 1e-9) * step
-    last = math.ceil(hi / step - 1e-9) * step
-    n = round((last - first) / step)
-    return [_clean(first + i * step, step) for i in range(n + 1)]
+    # Snap to the step allowing for rounding (157.99999999 is 158), then step outward if the
+    # rounded end tick missed the data after all.
+    k0 = math.floor(lo / step + 1e-9)
+    k1 = math.ceil(hi / step - 1e-9)
+    while _clean(k0 * step, step) > lo:
+        k0 -= 1
+    while _clean(k1 * step, step) < hi:
+        k1 += 1
+    return [_clean(k * step, step) for k in range(k0, k1 + 1)]
 
 
 def log_ticks(lo: float, hi: float) -> list[float]:
-    """Round ticks on a log axis strictly within [lo, hi] (1, 2, 5 × 10^k, more or fewer
-    mantissas so that there are about 3 to 8)."""
+    """Round ticks on a log axis within [lo, hi]: 1, 2, 5 × 10^k, with more or fewer
+    mantissas so that there are about 3 to 8; a span too short for those gets round linear
+    values."""
     if not (lo > 0 and hi > lo):
         return []
-    for mantissas in ((1.0, 2.0, 5.0), (1.0, 1.5, 2.0, 3.0, 5.0, 7.0), (1.0,)):
-        ticks = [
+
+    def decades(mantissas: tuple[float, ...]) -> list[float]:
+        return [
             m * 10.0**k
             for k in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
             for m in mantissas
             if lo <= m * 10.0**k <= hi
         ]
+
+    for mantissas in ((1.0, 2.0, 5.0), (1.0, 1.5, 2.0, 3.0, 5.0, 7.0)):
+        ticks = decades(mantissas)
         if 3 <= len(ticks) <= 8:
             return ticks
-    return ticks
+    if len(decades((1.0, 2.0, 5.0))) > 8:
+        return decades((1.0,))
+    return [v for v in nice_ticks(lo, hi, 4) if lo <= v <= hi]
 
 
 def _clean(v: float, step: float) -> float:

@@ -64,7 +64,9 @@ def test_swing_page_charts_the_stored_fit_and_near_optimal_swing(logged_in, serv
     )
     # Every recorded sample is a marker; the fitted wrist and head are lines.
     n = len(service.fit["fitted"]["t"])
-    assert page.locator("svg#positions g[data-series='recorded club head'] circle").count() == n
+    recorded = page.locator("svg#positions g[data-series='recorded club head']")
+    assert recorded.evaluate("g => JSON.parse(g.dataset.points).length") == n
+    assert recorded.locator("path.marker").get_attribute("d").count("h0") == n
     assert page.locator("svg#positions path[data-series='fitted club head']").count() == 1
     for key in ("tau_s", "tau_a", "tau_w"):
         series = page.locator(f"svg#torque-{key} path.series").evaluate_all(
