@@ -15,15 +15,35 @@ from __future__ import annotations
 
 import json
 import math
+import operator
+import re
+from collections import Counter
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
 MAX_SAMPLES = 100_000
 MIN_SAMPLES = 8
+# A recording has at most seven columns; a header or object far wider is not a recording,
+# and the cap keeps the work (and the error message) bounded whatever the upload holds.
+MAX_COLUMNS = 256
 COLUMNS = ("t", "wrist_y", "wrist_z", "club_y", "club_z")
 SHOULDER_COLUMNS = ("shoulder_y", "shoulder_z")
+#: Markers a recording may hold, each a (y, z) column pair.  A full swing has wrist and club
+#: (and the shoulder when captured); the elementary swings of a session have no club: shoulder
+#: and wrist (torso-arms) or the shoulder alone (torso).
+MARKERS = ("shoulder", "wrist", "club")
+#: What a reader requires unless told otherwise: a full swing.
+FULL_SWING = ("wrist", "club")
+
+# Time axis.  ``t`` counts from the start of the downswing (the top of the backswing), and a
+# downswing lasts 0.1 s to 1.5 s to impact (a full swing about 0.25 s, a slow pitch or an arm
+# swing without a club longer); so the first sample lies within one downswing of t = 0.
+# Capture systems sample at 50 Hz (video) to 10 kHz (high-speed cameras): a sample spacing
+# outside 0.1-20 ms is a unit or clock mistake.
+DURATION = (0.1, 1.5)
+SPACING = (1e-4, 0.02)
 
 # Time base: a motion-capture clock drops or doubles frames; more than 10 % jitter in the
 # spacing means samples are missing, and a fit would weight the swing unevenly.
@@ -47,6 +67,16 @@ HUB_SHOULDER_MAX = 0.5
 # a swapped or mislabelled marker, not a swing.
 RIGIDITY_TOLERANCE = 0.25
 
+# 3-D markers: a capture volume is a few metres across and its origin on the floor nearby,
+# so a coordinate beyond 100 m is a unit mistake (millimetres read as metres).  No marker is
+# further from n0 than the arm and club together reach (HUB_WRIST + CLUB_LENGTH, rounded up).
+# The markers sweep arcs of 0.15 m (the shoulder joint alone, in a torso swing) to 1.6 m
+# radius, so their RMS spread across the line of best fit is at least about 15 mm: under 10 mm
+# (three times a capture system's noise) they lie along a line and no plane is determined.
+LAB_EXTENT = 100.0
+REACH = 3.0
+MIN_PLANE_SPREAD = 0.01
+
 # The swing plane contains the target line to within the stance's few tens of degrees; a
 # plane whose horizontal is further than 45 deg from lab x means the lab axes are mislabelled.
 MAX_PLANE_YAW_COS = math.cos(math.radians(45.0))
@@ -61,11 +91,14 @@ class RecordingError(ValueError):
     """
 
     def __init__(self, problem: str, row: int | None = None, field: str | None = None):
-        self.row = row
-        self.field = field
-        self.problem = problem
-        where = [f"row {row}"] * (row is not None) + [f"column {field}"] * (field is not None)
-        super().__init__(": ".join([", ".join(where), problem]) if where else problem)
+        # Plain Python types whatever the caller passes (a numpy index, say): the error ends
+        # up in JSON payloads and logs.
+        self.row = None if row is None else operator.index(row)
+        self.field = None if field is None else str(field)
+        self.problem = str(problem)
+        where = [f"row {self.row}"] * (row is not None)
+        where += [f"column {self.field}"] * (field is not None)
+        super().__init__(": ".join([", ".join(where), self.problem]) if where else self.problem)
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -144,14 +177,16 @@ class Recording:
 
     ``t`` (n,) s from the start of the downswing; ``wrist``, ``club`` (n, 2) positions (y, z)
     in m of the wrist joint and the club-face centre relative to n0; ``shoulder`` (n, 2) the
-    lead shoulder joint or None; ``phi`` the plane's inclination to the vertical (rad) and
+    lead shoulder joint; ``phi`` the plane's inclination to the vertical (rad) and
     ``plane_residual_mm`` the RMS out-of-plane residual (mm), both set only by a 3-D fit.
+    A marker not recorded is None: a full swing has wrist and club, an elementary swing
+    shoulder and wrist, or the shoulder alone (a club needs the wrist it hangs from).
     Arrays are read-only float64.  Construction validates; errors are :class:`RecordingError`.
     """
 
     t: np.ndarray
-    wrist: np.ndarray
-    club: np.ndarray
+    wrist: np.ndarray | None
+    club: np.ndarray | None
     shoulder: np.ndarray | None = None
     phi: float | None = None
     plane_residual_mm: float | None = None
@@ -159,15 +194,17 @@ class Recording:
     def __post_init__(self) -> None:
         t = _as_points(self.t, "t", 0)
         n = len(t)
-        arrays = {"wrist": self.wrist, "club": self.club}
-        if self.shoulder is not None:
-            arrays["shoulder"] = self.shoulder
+        arrays = {name: getattr(self, name) for name in MARKERS if getattr(self, name) is not None}
+        _check_markers(tuple(arrays))
         pts = {}
         for name, values in arrays.items():
             pts[name] = _as_points(values, name, 2, n, (f"{name}_y", f"{name}_z"))
         if n < MIN_SAMPLES:
             raise RecordingError(f"{n} samples, fewer than the {MIN_SAMPLES} needed", field="t")
-        _check_time(t)
+        _check_start(t)
+        with np.errstate(over="ignore", invalid="ignore"):  # a wild axis is refused just below
+            _check_time(t)
+        _check_rate_and_duration(t)
         _check_segments(pts)
         for name, hi in (("phi", math.pi / 2), ("plane_residual_mm", math.inf)):
             value = getattr(self, name)
@@ -185,6 +222,17 @@ class Recording:
     def n(self) -> int:
         """Number of samples."""
         return len(self.t)
+
+    @property
+    def markers(self) -> tuple[str, ...]:
+        """The markers recorded, in :data:`MARKERS` order."""
+        return tuple(name for name in MARKERS if getattr(self, name) is not None)
+
+    def require(self, markers: tuple[str, ...], what: str) -> None:
+        """Raise, naming the first missing marker, unless all of ``markers`` are recorded."""
+        for name in markers:
+            if getattr(self, name) is None:
+                raise RecordingError(f"{what} needs the {name} marker", field=name)
 
     @property
     def dt(self) -> float:
@@ -213,6 +261,8 @@ class Recording:
         positive; the first wrist cock (club - arm) lies in (-π, π], so Table 1's cocked club
         comes back as -2.792 - 2.242 = -5.034 rad.  Both are then unwrapped in time.
         """
+        self.require(FULL_SWING, "arm and club angles")
+        assert self.wrist is not None and self.club is not None
         arm = np.unwrap(_angles(self.wrist))
         club = np.unwrap(_angles(self.club - self.wrist))
         arm -= 2.0 * np.pi * np.ceil((arm[0] - np.pi / 2) / (2.0 * np.pi))
@@ -222,8 +272,14 @@ class Recording:
     # -- CSV ------------------------------------------------------------------------------
 
     @classmethod
-    def from_csv(cls, text: str) -> Recording:
-        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order)."""
+    def from_csv(cls, text: str, markers: tuple[str, ...] = FULL_SWING) -> Recording:
+        """Read ``t,wrist_y,wrist_z,club_y,club_z[,shoulder_y,shoulder_z]`` (any order).
+
+        ``markers`` are the marker pairs required (a full swing's wrist and club unless told
+        otherwise); other pairs of :data:`MARKERS` are read when present.  Values are ASCII
+        decimal numbers (``-0.25``, ``1e-3``); other digits (Arabic-Indic, full-width) and
+        Python's ``1_000`` are refused, not read as numbers.
+        """
         lines = text.lstrip("\ufeff").splitlines()
         while lines and not lines[-1].strip():
             lines.pop()
@@ -231,23 +287,17 @@ class Recording:
             raise RecordingError("empty CSV: no header")
         if len(lines) - 1 > MAX_SAMPLES:
             raise RecordingError(f"{len(lines) - 1} rows, more than the {MAX_SAMPLES} allowed")
-        header = [h.strip() for h in lines[0].split(",")]
-        columns = _check_header(header)
-        values = np.empty((len(lines) - 1, len(header)))
-        for r, line in enumerate(lines[1:], start=1):
-            cells = line.split(",")
-            if len(cells) != len(header):
-                missing = header[len(cells)] if len(cells) < len(header) else None
-                raise RecordingError(
-                    f"{len(cells)} fields where the header has {len(header)}", row=r, field=missing
-                )
-            for c, cell in enumerate(cells):
-                try:
-                    values[r - 1, c] = float(cell)
-                except ValueError:
-                    raise RecordingError(
-                        f"{cell.strip()!r} is not a number", row=r, field=header[c]
-                    ) from None
+        header = [h.strip() for h in lines[0].split(",", MAX_COLUMNS)]
+        if len(header) > MAX_COLUMNS:
+            raise RecordingError(f"more than the {MAX_COLUMNS} columns allowed in the header")
+        columns = _check_header(header, markers)
+        rows = lines[1:]
+        pattern = re.compile(f"{_NUMBER}(?:,{_NUMBER}){{{len(header) - 1}}}", _NUMBER_FLAGS)
+        for r, line in enumerate(rows, start=1):
+            if pattern.fullmatch(line) is None:
+                _raise_bad_row(line, r, header)
+        cells = ",".join(rows).split(",") if rows else []
+        values = np.array(cells, dtype=np.float64).reshape(len(rows), len(header))
         col = {name: values[:, header.index(name)] for name in columns}
         _check_finite(values, tuple(header))
         return cls(t=col["t"], **_pairs(col))
@@ -262,10 +312,11 @@ class Recording:
     # -- JSON -----------------------------------------------------------------------------
 
     @classmethod
-    def from_json(cls, obj: dict | str) -> Recording:
+    def from_json(cls, obj: dict | str, markers: tuple[str, ...] = FULL_SWING) -> Recording:
         """Read the 2-D form (CSV column names as keys, ``phi``/``plane_residual_mm``
         optional) or the 3-D form ``{"t", "markers": {"wrist", "club", "shoulder"?},
-        "hub"?}`` in lab metres (x toward the target, z up), whose plane is fitted."""
+        "hub"?}`` in lab metres (x toward the target, z up), whose plane is fitted.
+        ``markers`` are required as in :meth:`from_csv`."""
         if isinstance(obj, str):
             try:
                 obj = json.loads(obj)
@@ -274,9 +325,9 @@ class Recording:
         if not isinstance(obj, dict):
             raise RecordingError(f"expected a JSON object, got {type(obj).__name__}")
         if "markers" in obj:
-            return cls._from_json_3d(obj)
+            return cls._from_json_3d(obj, markers)
         scalars = ("phi", "plane_residual_mm")
-        columns = _check_header([k for k in obj if k not in scalars])
+        columns = _check_header([k for k in obj if k not in scalars], markers)
         t = _as_points(obj["t"], "t", 0)
         col = {name: _as_points(obj[name], name, 0, len(t)) for name in columns[1:]}
         for name in scalars:
@@ -291,23 +342,27 @@ class Recording:
         )
 
     @classmethod
-    def _from_json_3d(cls, obj: dict) -> Recording:
+    def _from_json_3d(cls, obj: dict, required: tuple[str, ...]) -> Recording:
         unknown = sorted(set(obj) - {"t", "markers", "hub"})
         if unknown:
-            raise RecordingError(f"unknown keys {unknown}", field=", ".join(unknown))
+            raise RecordingError(f"unknown keys {_names(unknown)}", field=_fields(unknown))
         if "t" not in obj:
             raise RecordingError("missing key", field="t")
         markers = obj["markers"]
         if not isinstance(markers, dict):
             raise RecordingError("must be an object of marker lists", field="markers")
-        unknown = sorted(set(markers) - {"wrist", "club", "shoulder"})
+        unknown = sorted(set(markers) - set(MARKERS))
         if unknown:
-            raise RecordingError(f"unknown markers {unknown}", field=", ".join(unknown))
-        for name in ("wrist", "club"):
+            raise RecordingError(f"unknown markers {_names(unknown)}", field=_fields(unknown))
+        for name in required:
             if name not in markers:
                 raise RecordingError("missing marker", field=name)
         return cls.from_markers_3d(
-            obj["t"], markers["wrist"], markers["club"], markers.get("shoulder"), obj.get("hub")
+            obj["t"],
+            markers.get("wrist"),
+            markers.get("club"),
+            markers.get("shoulder"),
+            obj.get("hub"),
         )
 
     def to_json(self) -> dict:
@@ -320,15 +375,11 @@ class Recording:
         return out
 
     def _columns(self) -> dict[str, np.ndarray]:
-        columns = {
-            "t": self.t,
-            "wrist_y": self.wrist[:, 0],
-            "wrist_z": self.wrist[:, 1],
-            "club_y": self.club[:, 0],
-            "club_z": self.club[:, 1],
-        }
-        if self.shoulder is not None:
-            columns |= {"shoulder_y": self.shoulder[:, 0], "shoulder_z": self.shoulder[:, 1]}
+        columns = {"t": self.t}
+        for name in ("wrist", "club", "shoulder"):
+            points = getattr(self, name)
+            if points is not None:
+                columns |= {f"{name}_y": points[:, 0], f"{name}_z": points[:, 1]}
         return columns
 
     # -- 3-D markers ----------------------------------------------------------------------
@@ -353,19 +404,31 @@ class Recording:
         least-squares circle fit, which is accurate for the ~90 deg arc of a downswing.
         """
         t = _as_points(t, "t", 0)
+        given = {"wrist": wrist, "club": club, "shoulder": shoulder}
         pts = {
-            "wrist": _as_points(wrist, "wrist", 3, len(t)),
-            "club": _as_points(club, "club", 3, len(t)),
+            name: _as_points(values, name, 3, len(t))
+            for name, values in given.items()
+            if values is not None
         }
-        if shoulder is not None:
-            pts["shoulder"] = _as_points(shoulder, "shoulder", 3, len(t))
+        _check_markers(tuple(name for name in MARKERS if name in pts))
         if len(t) < MIN_SAMPLES:
             raise RecordingError(
                 f"{len(t)} samples, fewer than the {MIN_SAMPLES} needed", field="t"
             )
+        lab = dict(pts) if hub is None else pts | {"hub": _as_points([hub], "hub", 3)}
+        for name, p in lab.items():
+            _check_lab_extent(p, name)
         every = np.concatenate(list(pts.values()))
         centre = every.mean(axis=0)
-        normal = np.linalg.svd(every - centre, full_matrices=False)[2][2]
+        _, spread, axes = np.linalg.svd(every - centre, full_matrices=False)
+        across = float(spread[1]) / math.sqrt(len(every))  # RMS distance from the best line
+        if across < MIN_PLANE_SPREAD:
+            raise RecordingError(
+                f"the markers lie along a line (RMS {1000.0 * across:.3g} mm across it): "
+                "they determine no swing plane",
+                field="markers",
+            )
+        normal = axes[2]
         residual_mm = 1000.0 * float(np.sqrt(np.mean(((every - centre) @ normal) ** 2)))
         phi = float(np.arctan2(abs(normal[2]), np.hypot(normal[0], normal[1])))
 
@@ -385,29 +448,75 @@ class Recording:
         plane = {name: (p - centre) @ basis for name, p in pts.items()}
 
         if hub is not None:
-            origin = (_as_points([hub], "hub", 3)[0] - centre) @ basis
+            origin = (lab["hub"][0] - centre) @ basis
         elif "shoulder" in plane:
             origin = _circle_centre(plane["shoulder"])
         else:
             raise RecordingError("needed to place n0 when there is no shoulder marker", field="hub")
+        n0 = centre + basis @ origin
+        for name, p in pts.items():
+            reach = np.linalg.norm(p - n0, axis=1)
+            far = np.flatnonzero(reach > REACH)
+            if far.size:
+                raise RecordingError(
+                    f"{reach[far[0]]:.4g} m from n0, beyond the {REACH:g} m that arm and club reach",
+                    row=far[0] + 1,
+                    field=name,
+                )
         return cls(
             t=t,
-            wrist=plane["wrist"] - origin,
-            club=plane["club"] - origin,
-            shoulder=plane["shoulder"] - origin if "shoulder" in plane else None,
+            **{name: plane[name] - origin if name in plane else None for name in MARKERS},
             phi=phi,
             plane_residual_mm=residual_mm,
         )
 
 
 def _pairs(col: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
-    """(n, 2) wrist, club and shoulder arrays from their _y and _z columns."""
-    pair = {
-        name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]])
-        for name in ("wrist", "club", "shoulder")
-        if f"{name}_y" in col
+    """(n, 2) wrist, club and shoulder arrays from their _y and _z columns (None if absent)."""
+    return {
+        name: np.column_stack([col[f"{name}_y"], col[f"{name}_z"]]) if f"{name}_y" in col else None
+        for name in MARKERS
     }
-    return {"shoulder": None} | pair
+
+
+# A CSV value: an ASCII decimal number, or nan/inf (refused later, naming the cell, as not
+# finite).  re.ASCII keeps \d to 0-9.
+_NUMBER = r"[ \t]*[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf|infinity)[ \t]*"
+_NUMBER_FLAGS = re.ASCII | re.IGNORECASE
+
+
+def _cut(value: str, limit: int = 40) -> str:
+    """A cell or name cut to ``limit`` characters: errors never echo a whole upload."""
+    return value if len(value) <= limit else value[:limit] + "..."
+
+
+def _shown(value: str) -> str:
+    return repr(_cut(value))
+
+
+def _names(names: list[str], limit: int = 5) -> str:
+    shown = ", ".join(_shown(n) for n in names[:limit])
+    return f"[{shown}]" + (f" and {len(names) - limit} more" if len(names) > limit else "")
+
+
+def _fields(names: list[str], limit: int = 5) -> str:
+    """The ``field`` of an error about several names: the first few, each cut."""
+    return ", ".join(_cut(n) for n in names[:limit])
+
+
+def _raise_bad_row(line: str, row: int, header: list[str]) -> NoReturn:
+    """Raise naming the row and column of the first cell that is not a number."""
+    cells = line.split(",", len(header))
+    if len(cells) != len(header):
+        missing = header[len(cells)] if len(cells) < len(header) else None
+        fields = f"{len(cells)}" if len(cells) < len(header) else "more"
+        raise RecordingError(
+            f"{fields} fields where the header has {len(header)}", row=row, field=missing
+        )
+    number = re.compile(_NUMBER, _NUMBER_FLAGS)
+    c, cell = next((c, cell) for c, cell in enumerate(cells) if number.fullmatch(cell) is None)
+    hint = "" if cell.isascii() else " (numbers are written with the ASCII digits 0-9)"
+    raise RecordingError(f"{_shown(cell.strip())} is not a number{hint}", row=row, field=header[c])
 
 
 def _circle_centre(p: np.ndarray) -> np.ndarray:
@@ -421,21 +530,40 @@ def _circle_centre(p: np.ndarray) -> np.ndarray:
     return np.array([cy, cz])
 
 
-def _check_header(names: list[str]) -> tuple[str, ...]:
-    """The recognised columns present; raise on missing, unknown, duplicate or half pairs."""
-    duplicates = sorted({n for n in names if names.count(n) > 1})
+def _check_header(names: list[str], required: tuple[str, ...]) -> tuple[str, ...]:
+    """The recognised columns present (``t`` first); raise on missing, unknown, duplicate or
+    half pairs, or a required marker's pair missing."""
+    if len(names) > MAX_COLUMNS:
+        raise RecordingError(f"{len(names)} columns, more than the {MAX_COLUMNS} allowed")
+    duplicates = sorted(n for n, k in Counter(names).items() if k > 1)
     if duplicates:
-        raise RecordingError(f"duplicate columns {duplicates}", field=", ".join(duplicates))
-    unknown = [n for n in names if n not in COLUMNS + SHOULDER_COLUMNS]
+        raise RecordingError(f"duplicate columns {_names(duplicates)}", field=_fields(duplicates))
+    pairs = {m: (f"{m}_y", f"{m}_z") for m in MARKERS}
+    known = {"t"} | {n for p in pairs.values() for n in p}
+    unknown = [n for n in names if n not in known]
     if unknown:
-        raise RecordingError(f"unknown columns {unknown}", field=", ".join(unknown))
-    for name in COLUMNS:
-        if name not in names:
-            raise RecordingError("missing column", field=name)
-    half = [n for n in SHOULDER_COLUMNS if n not in names]
-    if len(half) == 1:
-        raise RecordingError("shoulder columns come as a pair", field=half[0])
-    return COLUMNS + (SHOULDER_COLUMNS if not half else ())
+        raise RecordingError(f"unknown columns {_names(unknown)}", field=_fields(unknown))
+    if "t" not in names:
+        raise RecordingError("missing column", field="t")
+    columns = ["t"]
+    for marker in ("wrist", "club", "shoulder"):
+        half = [n for n in pairs[marker] if n not in names]
+        if marker in required and half:
+            raise RecordingError("missing column", field=half[0])
+        if len(half) == 1:
+            raise RecordingError(f"{marker} columns come as a pair", field=half[0])
+        if not half:
+            columns += pairs[marker]
+    return tuple(columns)
+
+
+def _check_markers(present: tuple[str, ...]) -> None:
+    """A recording holds a full swing (wrist, club), an elementary one (shoulder and wrist, or
+    the shoulder alone): a club marker means nothing without the wrist it hangs from."""
+    if "club" in present and "wrist" not in present:
+        raise RecordingError("a club marker needs the wrist marker", field="wrist")
+    if not present:
+        raise RecordingError("no marker recorded (need shoulder, wrist or club)", field="wrist")
 
 
 def _check_time(t: np.ndarray) -> None:
@@ -460,19 +588,68 @@ def _check_time(t: np.ndarray) -> None:
         )
 
 
+def _check_start(t: np.ndarray) -> None:
+    if not abs(t[0]) <= DURATION[1]:
+        raise RecordingError(
+            f"the first sample is at {float(t[0])!r} s: t counts from the start of the "
+            f"downswing, so it lies within {DURATION[1]:g} s of t = 0",
+            row=1,
+            field="t",
+        )
+
+
+def _within(value: float, bounds: tuple[float, float]) -> bool:
+    """``value`` in ``bounds`` to rounding: a 50 Hz clock's spacings are 0.02 s +- 1 ulp."""
+    return bounds[0] * (1.0 - 1e-9) <= value <= bounds[1] * (1.0 + 1e-9)
+
+
+def _check_rate_and_duration(t: np.ndarray) -> None:
+    spacing = float(np.median(np.diff(t)))
+    if not _within(spacing, SPACING):
+        raise RecordingError(
+            f"samples {spacing:.6g} s apart ({1.0 / spacing:.6g} Hz): motion capture samples "
+            f"at {1.0 / SPACING[1]:g} Hz to {1.0 / SPACING[0]:g} Hz",
+            field="t",
+        )
+    duration = float(t[-1] - t[0])
+    if not _within(duration, DURATION):
+        raise RecordingError(
+            f"the recording lasts {duration:.6g} s: a downswing lasts "
+            f"{DURATION[0]:g}-{DURATION[1]:g} s",
+            field="t",
+        )
+
+
+def _check_lab_extent(p: np.ndarray, name: str) -> None:
+    far = np.flatnonzero(np.abs(p).max(axis=1) > LAB_EXTENT)
+    if far.size:
+        raise RecordingError(
+            f"a coordinate {float(np.abs(p[far[0]]).max())!r} m from the lab origin, more than "
+            f"{LAB_EXTENT:g} m (are the markers in millimetres?)",
+            row=far[0] + 1,
+            field=name,
+        )
+
+
 def _check_segments(pts: dict[str, np.ndarray]) -> None:
     """Every segment length within human bounds at every sample, and rigid segments rigid."""
-    wrist = pts["wrist"]
-    segments = [
-        ("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True),
-        ("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False),
-    ]
+    segments = []
+    if "wrist" in pts:
+        wrist = pts["wrist"]
+        if "club" in pts:
+            segments.append(
+                ("club", "wrist-to-club-head distance", pts["club"] - wrist, CLUB_LENGTH, True)
+            )
+        segments.append(("wrist", "n0-to-wrist distance", wrist, HUB_WRIST, False))
     if "shoulder" in pts:
         shoulder = pts["shoulder"]
-        segments += [
-            ("wrist", "shoulder-to-wrist distance", wrist - shoulder, ARM_LENGTH, True),
-            ("shoulder", "n0-to-shoulder distance", shoulder, (0.0, HUB_SHOULDER_MAX), False),
-        ]
+        if "wrist" in pts:
+            segments.append(
+                ("wrist", "shoulder-to-wrist distance", pts["wrist"] - shoulder, ARM_LENGTH, True)
+            )
+        segments.append(
+            ("shoulder", "n0-to-shoulder distance", shoulder, (0.0, HUB_SHOULDER_MAX), False)
+        )
     for name, what, v, (lo, hi), rigid in segments:
         length = np.hypot(v[:, 0], v[:, 1])
         bad = np.flatnonzero((length < lo) | (length > hi))
