@@ -17,8 +17,10 @@ import types
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from sim.cues import coaching_cues
     from sim.fit import FitResult, fit
     from sim.jsonable import finite
+    from sim.landscape import speed_landscape
     from sim.models import MODELS, Model, ParameterError, get_model
     from sim.optimize import OptimizeResult, optimize
     from sim.presets import PRESETS, preset, standard_man
@@ -26,13 +28,16 @@ if TYPE_CHECKING:
     from sim.recording import Recording, RecordingError
     from sim.release import phase1, printed_phase1, simulated_release
     from sim.scaling import scale
+    from sim.sequence import kinematic_sequence
     from sim.simulate import BatchResult, SwingResult, simulate, simulate_batch
     from sim.studies import run_study
     from sim.synth import synthesize
     from sim.warmup import warm_up
+    from sim.whatif import what_if
 
 #: Public name -> the module that defines it.
 _EXPORTS = {
+    "coaching_cues": "sim.cues",
     "FitResult": "sim.fit",
     "fit": "sim.fit",
     "finite": "sim.jsonable",
@@ -52,7 +57,9 @@ _EXPORTS = {
     "phase1": "sim.release",
     "printed_phase1": "sim.release",
     "simulated_release": "sim.release",
+    "speed_landscape": "sim.landscape",
     "scale": "sim.scaling",
+    "kinematic_sequence": "sim.sequence",
     "BatchResult": "sim.simulate",
     "SwingResult": "sim.simulate",
     "simulate": "sim.simulate",
@@ -60,6 +67,7 @@ _EXPORTS = {
     "run_study": "sim.studies",
     "synthesize": "sim.synth",
     "warm_up": "sim.warmup",
+    "what_if": "sim.whatif",
 }
 
 __all__ = [
@@ -75,9 +83,11 @@ __all__ = [
     "Recording",
     "RecordingError",
     "SwingResult",
+    "coaching_cues",
     "finite",
     "fit",
     "get_model",
+    "kinematic_sequence",
     "optimize",
     "phase1",
     "preset",
@@ -87,9 +97,11 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "simulated_release",
+    "speed_landscape",
     "standard_man",
     "synthesize",
     "warm_up",
+    "what_if",
 ]
 
 

@@ -31,6 +31,7 @@ from typing import Any
 import contourpy
 import numpy as np
 
+from sim.jsonable import finite_float
 from sim.models import Model, ParameterError, get_model
 from sim.optimize import BOUNDS, LOG
 from sim.simulate import simulate_batch
@@ -258,13 +259,13 @@ def speed_landscape(
             "fitted",
             fit_p[x_name],
             fit_p[y_name],
-            _finite(v_all[-2]),
+            finite_float(v_all[-2]),
             all(fit_p[k] == held[k] for k in held if k not in axes),
         )
     }
     if opt_p is not None:
         marks["near_optimal"] = Mark(
-            "near-optimal", opt_p[x_name], opt_p[y_name], _finite(v_all[-1])
+            "near-optimal", opt_p[x_name], opt_p[y_name], finite_float(v_all[-1])
         )
     gen = contourpy.contour_generator(ax.coords, ay.coords, np.ma.masked_invalid(speed))
     contours = [
@@ -311,10 +312,6 @@ def speed_landscape(
         n_simulations=int(batch.rows.shape[0]),
         wall_time_s=time.monotonic() - t0,
     )
-
-
-def _finite(v: float) -> float | None:
-    return float(v) if math.isfinite(v) else None
 
 
 def _levels(z: np.ndarray, target: int) -> list[float]:

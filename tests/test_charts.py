@@ -178,7 +178,10 @@ def test_one_session_is_labelled_points_over_its_date():
     x0, x1 = float(plot.get("data-x0")), float(plot.get("data-x1"))
     assert (0.0 - x0) / (x1 - x0) == pytest.approx(0.5)
     assert float(plot.get("data-y1")) >= 185.54 and float(plot.get("data-y0")) == 0.0
-    assert sorted(t.text for t in by_class(parse(speeds), "point-label")) == ["53.0 m/s", "59.7 m/s"]
+    assert sorted(t.text for t in by_class(parse(speeds), "point-label")) == [
+        "53.0 m/s",
+        "59.7 m/s",
+    ]
 
 
 def test_many_sessions_are_lines_with_dates_and_values_on_hover():
