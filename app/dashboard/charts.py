@@ -282,9 +282,11 @@ def _figure(
         f'text-anchor="end">{escape(label)}</text>'
         for f, label in y_ticks
     )
+    # The end ticks' labels align with the plot's edges, so none hangs outside the figure.
     x_axis = "".join(
         f'<text class="tick{" alt" if i % 2 else ""}" x="{_pct(f)}" y="15" '
-        f'text-anchor="middle">{escape(label)}</text>'
+        f'text-anchor="{"start" if f < 0.02 else "end" if f > 0.98 else "middle"}">'
+        f"{escape(label)}</text>"
         for i, (f, label) in enumerate(x_ticks)
     )
     grid = "".join(

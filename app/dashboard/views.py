@@ -224,45 +224,61 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
 def sequence_charts(
     fit_history: Mapping[str, Any] | None, optimal_history: Mapping[str, Any] | None
 ) -> dict[str, Markup]:
-    """The kinematic sequence of the fit and of the near-optimal swing, on one speed scale,
-    each segment's peak marked with its time (``sequence_fit``, ``sequence_opt``)."""
+    """The kinematic sequence of the fit and of the near-optimal swing from their histories
+    (``sequence_fit``, ``sequence_opt``); see :func:`sequence_pair`."""
     from sim.sequence import SequenceError, kinematic_sequence
 
-    found = {}
+    found: dict[str, Mapping[str, Any] | str] = {}
     for key, history in (("sequence_fit", fit_history), ("sequence_opt", optimal_history)):
         if history:
             try:
-                found[key] = kinematic_sequence(history)
+                found[key] = kinematic_sequence(history).to_dict()
             except SequenceError as exc:
                 found[key] = str(exc)
+    return sequence_pair(found)
+
+
+def sequence_pair(sequences: Mapping[str, Mapping[str, Any] | str]) -> dict[str, Markup]:
+    """Kinematic-sequence charts from :meth:`sim.sequence.KinematicSequence.to_dict` forms
+    keyed ``sequence_fit`` / ``sequence_opt`` (a string: why there is none), on one speed
+    scale, each segment's peak marked with its time and the order said in words."""
     peak = max(
-        (s.peak_omega for q in found.values() if not isinstance(q, str) for s in q.segments),
+        (
+            s["peak_omega"]
+            for q in sequences.values()
+            if not isinstance(q, str)
+            for s in q["segments"]
+        ),
         default=0.0,
     )
-    charts = {}
     titles = {
         "sequence_fit": "Kinematic sequence, fit",
         "sequence_opt": "Kinematic sequence, near-optimal",
     }
-    for key, seq in found.items():
+    charts = {}
+    for key, seq in sequences.items():
         chart_id = key.replace("_", "-")
         if isinstance(seq, str):
             charts[key] = empty_chart(chart_id, titles[key], seq)
             continue
-        dashed = key == "sequence_opt"
         series = [
             Series(
-                s.name,
-                seq.t.tolist(),
-                s.omega.tolist(),
-                colour=SEGMENT_STYLE[s.name][0],
-                dashed=dashed,
+                s["name"],
+                list(seq["t"]),
+                list(s["omega"]),
+                colour=SEGMENT_STYLE[s["name"]][0],
+                dashed=key == "sequence_opt",
             )
-            for s in seq.segments
+            for s in seq["segments"]
         ]
         marks = [
-            Mark(s.peak_time, s.peak_omega, f"{s.peak_time:.3f} s", SEGMENT_STYLE[s.name][0])
-            for s in seq.segments
+            Mark(
+                s["peak_time"],
+                s["peak_omega"],
+                f"{s['peak_time']:.3f} s",
+                SEGMENT_STYLE[s["name"]][0],
+            )
+            for s in seq["segments"]
         ]
         charts[key] = line_chart(
             series,
@@ -275,7 +291,7 @@ def sequence_charts(
             y_zero=True,
             y_domain=(0.0, peak),
             marks=marks,
-            caption=seq.summary(),
+            caption=seq["summary"],
         )
     return charts
 
