@@ -26,6 +26,7 @@ from app.dashboard.charts import (
 )
 from app.dashboard.data import SwingBundle
 from app.schemas import SessionPoint
+from sim.sequence import SequenceError, kinematic_sequence
 
 STRENGTHS = (("tau_smx", "τ_smx shoulders"), ("tau_amx", "τ_amx arms"), ("tau_wmx", "τ_wmx wrists"))
 #: The fit solid blue, the near-optimal swing dashed vermillion, on every chart.
@@ -226,8 +227,6 @@ def sequence_charts(
 ) -> dict[str, Markup]:
     """The kinematic sequence of the fit and of the near-optimal swing from their histories
     (``sequence_fit``, ``sequence_opt``); see :func:`sequence_pair`."""
-    from sim.sequence import SequenceError, kinematic_sequence
-
     found: dict[str, Mapping[str, Any] | str] = {}
     for key, history in (("sequence_fit", fit_history), ("sequence_opt", optimal_history)):
         if history:

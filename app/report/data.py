@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.schemas import SessionPoint
+from sim.models import get_model
 
 #: The body and club a report lists, in the paper's symbols (shoulder-arm-club, Tables 3–4;
 #: the arm-club models' own names where they differ).  Strengths and timing are the fit's
@@ -77,8 +78,6 @@ def unit_text(unit: str) -> str:
 
 def body_rows(model: str, params: Mapping[str, float]) -> list[BodyRow]:
     """The :data:`BODY` values of ``params`` with their units and meanings from ``model``."""
-    from sim.models import get_model
-
     spec = get_model(model).parameters
     return [
         BodyRow(name, float(params[name]), spec[name].unit, spec[name].doc)

@@ -14,9 +14,11 @@ import textwrap
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_pdf import FigureCanvasPdf
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from app.dashboard.charts import BLUE, GREEN, ORANGE, nice_ticks
 from app.report.data import ReportData, unit_text
@@ -46,8 +48,6 @@ WRAP = 96
 
 def render_pdf(data: ReportData) -> bytes:
     """The report as PDF bytes: one A4 page."""
-    from matplotlib import rc_context
-
     with rc_context(RC):
         fig = Figure(figsize=A4)
         FigureCanvasPdf(fig)
@@ -96,9 +96,7 @@ def _header(fig: Figure, data: ReportData) -> float:
     return 0.865
 
 
-def _rule(fig: Figure, y: float) -> Any:
-    from matplotlib.lines import Line2D
-
+def _rule(fig: Figure, y: float) -> Line2D:
     return Line2D([0.06, 0.94], [y, y], color=ACCENT, linewidth=1.2, transform=fig.transFigure)
 
 
