@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.viewer_scene import HISTORY_KEYS, motion_from_history
+from app.viewer.scene import HISTORY_KEYS, motion_from_history
 from sim.models import ParameterError
 from sim.presets import preset
 from sim.sequence import kinematic_sequence

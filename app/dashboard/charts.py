@@ -119,8 +119,9 @@ def nice_ticks(lo: float, hi: float, target: int = 5) -> list[float]:
         return []
     if hi < lo:
         lo, hi = hi, lo
-    if hi == lo:
-        half = 0.5 * abs(lo) if lo else 0.5
+    if hi - lo <= 1e-9 * max(abs(lo), abs(hi)) or hi - lo < 1e-200:
+        # One value (to rounding): ticks around it.
+        half = 0.5 * abs(lo) if abs(lo) > 1e-200 else 0.5
         lo, hi = lo - half, hi + half
     step = _step(hi - lo, target)
     # Snap to the step allowing for rounding (157.99999999 is 158), then step outward if the

@@ -1,6 +1,6 @@
 """Charts in Debian's chromium at a phone's 390 px and a laptop's 1440 px: as wide as the page,
 stacked on the phone, legends clear of every data point, text that stays readable, values on
-hover and tap — all under a Content-Security-Policy that allows only the dashboard's origin.
+hover and tap — all under the dashboard's Content-Security-Policy (its own origin only).
 
 The golfer page (one session) and the swing page are the live service's; five sessions and the
 speed landscape are rendered by the same chart builders into a page fulfilled on the service's
@@ -14,6 +14,7 @@ import re
 
 import pytest
 
+from app import web_security
 from app.dashboard import views
 from app.schemas import SessionPoint
 from sim.landscape import speed_landscape
@@ -21,7 +22,7 @@ from sim.optimize import optimize
 from sim.presets import preset
 
 WIDTHS = (390, 1440)
-CSP = "default-src 'self'; img-src 'self' data:; frame-ancestors 'none'"
+CSP = web_security.CSP  # the dashboard's own policy, for the pages fulfilled here too
 # Gathers the policy's refusals, if any, before the page's own scripts run.
 WATCH_CSP = (
     "window.__csp = []; document.addEventListener('securitypolicyviolation', "
@@ -30,15 +31,13 @@ WATCH_CSP = (
 
 
 def with_csp(page, service) -> None:
-    """Every dashboard page answers with the strict policy added."""
-
-    def handle(route):
-        response = route.fetch()
-        headers = {**response.headers, "content-security-policy": CSP}
-        route.fulfill(response=response, headers=headers)
-
-    page.route(f"{service.base}/dashboard/**", handle)
+    """Gather the page's policy refusals; the service sends its own policy (app.web_security)."""
     page.add_init_script(WATCH_CSP)
+
+
+def goto_with_policy(page, url: str) -> None:
+    response = page.goto(url)
+    assert response.headers.get("content-security-policy") == CSP
 
 
 def serve_html(page, service, path: str, body: str) -> str:
@@ -168,7 +167,7 @@ def test_golfer_page_one_session(logged_in, service, artifacts, width):
     page = logged_in
     with_csp(page, service)
     page.set_viewport_size({"width": width, "height": 900})
-    page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
+    goto_with_policy(page, f"{service.base}/dashboard/golfers/{service.golfer_id}")
     check_layout(page, width, expected=2)
     # One session: its values written beside its points, over its date.
     labels = page.locator("svg#trend-strengths .point-label").all_text_contents()
@@ -185,7 +184,7 @@ def test_swing_page_charts_and_hover(logged_in, service, artifacts, width):
     page = logged_in
     with_csp(page, service)
     page.set_viewport_size({"width": width, "height": 900})
-    page.goto(f"{service.base}/dashboard/swings/{service.swing_id}")
+    goto_with_policy(page, f"{service.base}/dashboard/swings/{service.swing_id}")
     charts = check_layout(page, width)
     assert {"positions", "speed", "torque-tau_a", "sequence-fit", "sequence-opt"} <= {
         c["id"] for c in charts

@@ -50,7 +50,7 @@ def test_dashboard_pages_run_under_the_policy_with_no_violation(logged_in, servi
         assert "frame-ancestors 'none'" in response.headers["content-security-policy"]
         page.wait_for_load_state("load")
     # The swing page's charts and its stylesheet are there: the policy blocked nothing needed.
-    assert page.locator("svg.chart path.series").count() > 0
+    assert page.locator("figure.chart path.series").count() > 0
     assert page.evaluate("() => getComputedStyle(document.body).fontFamily") != "Times New Roman"
     assert violations == []
 
