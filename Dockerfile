@@ -1,4 +1,4 @@
-# One image for every service role: api, worker, migrations (the command differs).
+# One image for every service role: api, worker, viewer, migrations (the command differs).
 FROM python:3.11-slim
 
 # numba keeps its compiled kernels here: filled at build time (below), read by every container.
@@ -22,5 +22,5 @@ RUN pip install --no-deps -e . && python -c "import sim; sim.warm_up()" \
     && chown -R downswing /data "$NUMBA_CACHE_DIR"
 USER downswing
 
-EXPOSE 8000
+EXPOSE 8000 8080
 CMD ["uvicorn", "--factory", "app.main:create_app", "--host", "0.0.0.0", "--port", "8000"]

@@ -25,7 +25,13 @@ def finite(obj: Any, digits: int | None = None) -> Any:
     if isinstance(obj, list | tuple):
         return [finite(v, digits) for v in obj]
     if isinstance(obj, np.ndarray):
-        return finite(obj.tolist(), digits)
+        if obj.dtype.kind != "f":
+            return finite(obj.tolist(), digits)
+        # Rounded as an array, and walked in Python only when there is a NaN to replace: a
+        # what-if converts whole histories per slider move.
+        a = obj if digits is None else np.round(obj, digits)
+        values = a.tolist()
+        return values if np.isfinite(a).all() else finite(values)
     if isinstance(obj, np.generic):
         return finite(obj.item(), digits)
     return obj

@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 
 import sim
-from sim.cli import catalogue, identify, improve, release, swings
+from sim.cli import capture, catalogue, identify, improve, release, swings
 from sim.cli.common import Typer
 
 app = Typer(
@@ -34,6 +34,7 @@ COMMANDS = (
 )
 for command in COMMANDS:
     app.command()(command)
+app.command(name="import")(capture.import_)
 
 
 def _print_version(value: bool) -> None:

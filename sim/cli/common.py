@@ -27,7 +27,6 @@ import sim
 
 if TYPE_CHECKING:
     from sim.progress import ProgressCallback
-    from sim.recording import Recording
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -135,24 +134,6 @@ def golfer(
         raise sim.RecordingError(f"{from_fit}: not a fit's JSON output ({exc})") from None
     params.update(overrides(sets, model))
     return model, params
-
-
-def read_recording(path: Path) -> Recording:
-    """A recording file: JSON (by its suffix or its first character), CSV otherwise.  A fit's
-    or a search's own JSON output is refused in one line, not read as a recording."""
-    text = path.read_text()
-    if path.suffix.lower() != ".json" and not text.lstrip().startswith("{"):
-        return sim.Recording.from_csv(text)
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise sim.RecordingError(f"{path}: invalid JSON: {exc}") from None
-    if isinstance(obj, dict) and {"model", "parameters"} <= obj.keys():
-        raise sim.RecordingError(
-            f"{path} is a fit or search result, not a recording "
-            f"(`downswing optimize --from {path}` works on a fit)"
-        )
-    return sim.Recording.from_json(obj)
 
 
 @contextlib.contextmanager
