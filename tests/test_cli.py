@@ -157,7 +157,7 @@ def test_version_is_the_package_version() -> None:
     assert result.stdout.strip() == f"downswing {version('downswing')}"
 
 
-@pytest.mark.parametrize("command", [[], *([c.__name__] for c in COMMANDS)])
+@pytest.mark.parametrize("command", [[], ["import"], *([c.__name__] for c in COMMANDS)])
 def test_help_shows_flags_as_flags_and_values_by_their_form(command: list[str]) -> None:
     """No <bool> after a flag, no <list[str]> after a repeatable option."""
     result = runner.invoke(app, [*command, "--help"], env={"COLUMNS": "200"})
