@@ -70,6 +70,10 @@ G_BASE = J_BASE + JOINT * MAX_BODIES
 )
 ROW = G_BASE + 12
 
+#: Marker index of the face point (sim.models.Model.markers): the club-face centre, or the
+#: point whose crossing of the ball line ends an elementary swing.
+FACE = -1
+
 # Per-swing constants derived once from the row.
 C_DG = 0
 C_P = 4

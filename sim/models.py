@@ -1,8 +1,11 @@
-"""The paper's three swing models, built on :mod:`sim.chain`.
+"""The paper's swing models, built on :mod:`sim.chain`.
 
-Each model names its parameters with the paper's symbols (SI units) and turns a table of
-them — one value or one array per name, for a batch — into chain rows.  Choices the paper
-leaves open are made here, each where it is made, with the reason.
+The three models of sections 2 and 3, and the two elementary swings its conclusions ask for
+(torso only; torso and arms), which a session records beside full swings to separate the
+golfer's inertias from his strengths (docs/session.md).  Each model names its parameters with
+the paper's symbols (SI units) and turns a table of them — one value or one array per name, for
+a batch — into chain rows.  Choices the paper leaves open are made here, each where it is made,
+with the reason.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from sim.chain import (
     B_LZ,
     B_M,
     BODY,
+    FACE,
     G_FY,
     G_FZ,
     G_GE,
@@ -66,6 +70,9 @@ class Param:
     lower: float = -math.inf
     upper: float = math.inf
     lower_open: bool = False
+    #: Without a default, an optional parameter left out is simply absent from the table (the
+    #: model then does without it); a required one raises.
+    optional: bool = False
 
 
 def _positive(unit: str, doc: str, default: float | None = None) -> Param:
@@ -95,6 +102,11 @@ class Model:
     Joint j drives body j relative to body j−1 (joint 0 relative to the ground at n0) and sits
     at the end of body j−1, so the 'arm' joint of the shoulder-arm-club chain is the left
     shoulder and the arm-club chain's 'arm' joint is the hub itself.
+
+    ``markers`` names the points a recording of this swing holds and where they sit on the
+    chain: k is the end of body k−1's lever (joint k for k < bodies, 0 the hub n0), and
+    :data:`sim.chain.FACE` the face point — the club-face centre, or what ends an elementary
+    swing.
     """
 
     name: str
@@ -105,6 +117,7 @@ class Model:
     build: Callable[[dict[str, np.ndarray], np.ndarray], None]
     limits: dict[str, str] = field(default_factory=dict)
     release_joint: int = 1
+    markers: dict[str, int] = field(default_factory=dict)
 
     def table(self, params: Mapping[str, ArrayLike], n: int | None = None) -> dict[str, np.ndarray]:
         """Validated parameter table: every name as a float array of one common length."""
@@ -124,6 +137,8 @@ class Model:
                 continue
             elif spec.default is not None:
                 value = np.array([spec.default])
+            elif spec.optional:
+                continue
             else:
                 raise ParameterError(f"parameter {name!r} of model {self.name!r} is required")
             if value.size not in (1, size):
@@ -167,9 +182,13 @@ class Model:
         rows = empty_rows(size)
         rows[:, G_NB] = len(self.bodies)
         rows[:, G_JREL] = self.release_joint
-        rows[:, G_GE] = table["g"] * np.cos(table["phi"])
-        rows[:, G_KD] = 0.5 * table["C_d"] * table["rho"] * table["A"]
-        rows[:, G_YBALL] = table["y_ball"]
+        # Models without gravity, drag or a ball line (the torso swing) leave them at zero.
+        if "phi" in table:
+            rows[:, G_GE] = table["g"] * np.cos(table["phi"])
+        if "C_d" in table:
+            rows[:, G_KD] = 0.5 * table["C_d"] * table["rho"] * table["A"]
+        if "y_ball" in table:
+            rows[:, G_YBALL] = table["y_ball"]
         rows[:, G_TMAX] = table["t_max"]
         self.build(table, rows)
         return rows
@@ -272,6 +291,8 @@ ARM_CLUB = Model(
     _build_arm_club,
     {"theta_wlim": "theta_w0"},
     1,
+    # No shoulder body: the shoulder is the hub, and the shaft (no flex joint) the wrist.
+    {"shoulder": 0, "wrist": 1, "shaft": 1, "head": FACE},
 )
 
 
@@ -347,6 +368,7 @@ ARM_CLUB_FLEX = Model(
     _build_arm_club_flex,
     {"theta_wlim": "theta_w0"},
     1,
+    {"shoulder": 0, "wrist": 1, "shaft": 2, "head": FACE},
 )
 
 
@@ -380,9 +402,22 @@ SAC_PARAMS: dict[str, Param] = {
         0.0,
         True,
     ),
-    # The paper fits z5 alone; the head goes with the face, its mass centre d_face behind it
-    # (Table 3: z5 − z4 = 0.124 m), so a fitted longer club is a longer club, not a moved point.
-    "d_face": _nonneg("m", "head mass centre to face centre along the shaft", 0.124),
+    # The paper fits z5 alone and leaves open whether the shaft-and-head mass centre moves with
+    # a fitted face.  Two readings (docs/session.md measures both): with z4 given, the mass
+    # centre stays where the club puts it (Table 3 read literally, a club of known make);
+    # without it, it follows the face d_face behind it (Table 3: z5 − z4 = 0.124 m), so that a
+    # fitted longer club is a longer club.
+    "z4": Param(
+        "m",
+        "shaft-and-head mass centre in the grip body with the shaft straight (signed); "
+        "absent: z5 + d_face, following the face",
+        None,
+        -math.inf,
+        0.0,
+        True,
+        optional=True,
+    ),
+    "d_face": _nonneg("m", "head mass centre to face centre along the shaft (without z4)", 0.124),
     "C_sa": _nonneg("N m/rad", "arm-stop stiffness", 5000.0),
     "D_sa": _nonneg("N m s/rad", "arm-stop damping coefficient", 5.0),
     # A 90° shoulder turn at the top of the backswing (NOTES.md): the re-derivation found the
@@ -412,7 +447,7 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _body(rows, 0, 0.0, p["I_s"], (0.0, 0.0), (p["y1"], 0.0))
     _body(rows, 1, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, p["z2"]))
     _body(rows, 2, p["M_g"], p["I_g"], (0.0, -p["z_g"]), (0.0, p["z3"]))
-    z4 = p["z5"] + p["d_face"]
+    z4 = p["z4"] if "z4" in p else p["z5"] + p["d_face"]
     _body(rows, 3, p["M_s"], p["I_c"], (0.0, z4 - p["z3"]), (0.0, 0.0))
     _face(rows, (0.0, p["z5"] - p["z3"]))
     # Shoulder: full torque after a tanh(λt) build-up, then the signed slope τ_s2 after t_s,
@@ -464,9 +499,152 @@ SHOULDER_ARM_CLUB = Model(
     _build_sac,
     {"theta_armlim": "theta_arm0", "theta_griplim": "theta_grip0"},
     2,
+    {"shoulder": 1, "wrist": 2, "shaft": 3, "head": FACE},
 )
 
-MODELS: dict[str, Model] = {m.name: m for m in (ARM_CLUB, ARM_CLUB_FLEX, SHOULDER_ARM_CLUB)}
+
+# --- elementary swings (section 5): torso, then torso and arms ---------------------------------
+#
+# Same chain, same names.  The hands' mass centre sits at the wrist in both, as it does in the
+# full swing (the grip body's z_g = 0), and the folded arms ride at the shoulder joints' radius:
+# so every swing of a session depends on the golfer's body through the same few combinations
+# (sim.bodies, docs/session.md).
+
+_SHOULDER_TORQUE = {
+    "tau_smx": SAC_PARAMS["tau_smx"],
+    "tau_s2": SAC_PARAMS["tau_s2"],
+    "t_s": SAC_PARAMS["t_s"],
+    "theta_s0": SAC_PARAMS["theta_s0"],
+}
+_HANDS = {
+    "M_h": _nonneg("kg", "mass of the hands (in a full swing, part of the grip body's M_g)"),
+}
+
+TORSO_PARAMS: dict[str, Param] = {
+    "I_s": SAC_PARAMS["I_s"],
+    "y1": SAC_PARAMS["y1"],
+    "M_a": SAC_PARAMS["M_a"],
+    **_HANDS,
+    **_SHOULDER_TORQUE,
+    "lam": COMMON["lam"],
+    "t_max": COMMON["t_max"],
+}
+
+
+def _build_torso(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    # Arms folded on the chest: the upper arms hang from the shoulder joints and the forearms
+    # cross the chest at about the same distance from the spine, so the arms and hands are
+    # carried at the shoulder joints' radius y1 about n0 (Dempster's segment data put the
+    # folded arms' radius of gyration within 5 % of y1 for the standard man, docs/session.md).
+    # Left and right arm balance about the hub: no gravity moment, as for the shoulders.
+    inertia = p["I_s"] + (p["M_a"] + p["M_h"]) * p["y1"] ** 2
+    _body(rows, 0, 0.0, inertia, (0.0, 0.0), (p["y1"], 0.0))
+    # The swing ends with the shoulders square (θ_s = 0): a pointer y1 long across the chest
+    # crosses y = 0 rising there, and its speed at that instant is the shoulder joint's.
+    _face(rows, (0.0, -p["y1"]))
+    rows[:, G_YBALL] = 0.0
+    _joint(
+        rows,
+        0,
+        A=p["tau_smx"],
+        lam=p["lam"],
+        t_sw=0.0,
+        s=p["tau_s2"],
+        t2=p["t_s"],
+        cap=p["tau_smx"],
+    )
+    rows[:, G_Q0] = p["theta_s0"]
+
+
+TORSO = Model(
+    "torso",
+    "the shoulders turning about n0 with the arms folded on the chest (section 5)",
+    ("shoulders",),
+    ("shoulders",),
+    TORSO_PARAMS,
+    _build_torso,
+    {},
+    0,
+    {"shoulder": 1},
+)
+
+TORSO_ARMS_PARAMS: dict[str, Param] = {
+    **{
+        k: SAC_PARAMS[k]
+        for k in (
+            "I_s",
+            "y1",
+            "M_a",
+            "I_a",
+            "z1",
+            "z2",
+            "C_sa",
+            "D_sa",
+            "theta_arm0",
+            "theta_armlim",
+            "tau_amx",
+            "tau_a1",
+            "tau_a2",
+            "t_a",
+        )
+    },
+    **_HANDS,
+    "I_h": _nonneg("kg m^2", "inertia of the hands about their mass centre (at the wrist)"),
+    **_SHOULDER_TORQUE,
+    **{k: COMMON[k] for k in ("phi", "g", "y_ball", "lam", "t_max")},
+}
+
+
+def _build_torso_arms(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    _body(rows, 0, 0.0, p["I_s"], (0.0, 0.0), (p["y1"], 0.0))
+    # Straight arms, hands together and no club: the wrists are held, so the hands ride at the
+    # end of the arm body (their mass centre at the wrist, as in the full swing's grip body).
+    m = p["M_a"] + p["M_h"]
+    c = (p["M_a"] * p["z1"] - p["M_h"] * p["z2"]) / m
+    inertia = p["I_a"] + p["M_a"] * (p["z1"] - c) ** 2 + p["I_h"] + p["M_h"] * (p["z2"] + c) ** 2
+    _body(rows, 1, m, inertia, (0.0, -c), (0.0, p["z2"]))
+    # The swing ends as the hands reach the ball line.
+    _face(rows, (0.0, p["z2"]))
+    _joint(
+        rows,
+        0,
+        A=p["tau_smx"],
+        lam=p["lam"],
+        t_sw=0.0,
+        s=p["tau_s2"],
+        t2=p["t_s"],
+        cap=p["tau_smx"],
+    )
+    _joint(
+        rows,
+        1,
+        q_lim=p["theta_armlim"],
+        C_stop=p["C_sa"],
+        D_stop=p["D_sa"],
+        c1=p["tau_a1"],
+        s=p["tau_a2"],
+        t2=p["t_a"],
+        cap=p["tau_amx"],
+    )
+    rows[:, G_Q0] = p["theta_s0"]
+    rows[:, G_Q0 + 1] = p["theta_arm0"]
+
+
+TORSO_ARMS = Model(
+    "torso-arms",
+    "shoulders and straight arms, hands together, no club (section 5)",
+    ("shoulders", "arm"),
+    ("shoulders", "arm"),
+    TORSO_ARMS_PARAMS,
+    _build_torso_arms,
+    {"theta_armlim": "theta_arm0"},
+    1,
+    {"shoulder": 1, "wrist": 2},
+)
+
+MODELS: dict[str, Model] = {
+    m.name: m for m in (ARM_CLUB, ARM_CLUB_FLEX, SHOULDER_ARM_CLUB, TORSO, TORSO_ARMS)
+}
 
 
 def get_model(name: str) -> Model:

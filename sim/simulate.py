@@ -14,17 +14,17 @@ from typing import Any
 import numpy as np
 
 from sim.chain import (
+    B_LY,
+    B_LZ,
+    BODY,
+    FACE,
+    G_FY,
+    G_FZ,
     G_TMAX,
     J_BASE,
     J_QLIM,
     JOINT,
     O_DRIVE,
-    O_FACE_SPEED,
-    O_FACE_Y,
-    O_FACE_Z,
-    O_JOINT_SPEED,
-    O_JOINT_Y,
-    O_JOINT_Z,
     O_SPRING,
     O_STOP,
     observe_many,
@@ -76,52 +76,69 @@ class BatchResult:
         return history(self.model, self.rows[i], self.t_samples, self.states[i])
 
     def positions(self) -> dict[str, np.ndarray]:
-        """Swing-plane (y, z) at ``t_samples`` of shoulder joint, wrist and face: (N, S, 2) each."""
-        out = {
-            name: np.empty(self.states.shape[:2] + (2,)) for name in ("shoulder", "wrist", "head")
+        """Swing-plane (y, z) at ``t_samples`` of the model's markers (shoulder joint, wrist,
+        face, …; :attr:`sim.models.Model.markers`): (N, S, 2) each."""
+        return {
+            name: marker_points(self.model, self.rows, self.states, name)[0]
+            for name in self.model.markers
+            if name != "shaft"
         }
-        for i in range(self.rows.shape[0]):
-            obs = observe_many(self.rows[i], self.t_samples, self.states[i])
-            for name, (y, z) in _position_columns(self.model).items():
-                if name in out:
-                    out[name][i, :, 0] = obs[:, y]
-                    out[name][i, :, 1] = obs[:, z]
-        return out
+
+
+def marker_points(
+    model: Model, rows: np.ndarray, states: np.ndarray, name: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity (N, S, 2) of marker ``name`` from sampled states (N, S, 8).
+
+    Point k of the chain is Σ_{j<k} R(θ_j) L_j and the face adds R(θ_last) F; a velocity adds
+    ω_j J R(θ_j) of the same levers (J the quarter turn (y, z) → (−z, y)).
+    """
+    nb = len(model.bodies)
+    index = model.markers[name]
+    levers = [
+        (rows[:, BODY * j + B_LY], rows[:, BODY * j + B_LZ])
+        for j in range(nb if index == FACE else index)
+    ]
+    if index == FACE:
+        levers[-1] = (rows[:, G_FY], rows[:, G_FZ])
+    shape = states.shape[:2]
+    pos = np.zeros(shape + (2,))
+    vel = np.zeros(shape + (2,))
+    for j, (ly, lz) in enumerate(levers):
+        th, om = states[:, :, j], states[:, :, nb + j]
+        c, s = np.cos(th), np.sin(th)
+        py = c * ly[:, None] - s * lz[:, None]
+        pz = s * ly[:, None] + c * lz[:, None]
+        pos[..., 0] += py
+        pos[..., 1] += pz
+        vel[..., 0] -= om * pz
+        vel[..., 1] += om * py
+    return pos, vel
 
 
 def _joint(model: Model, name: str) -> int | None:
     return model.joints.index(name) if name in model.joints else None
 
 
-def _position_columns(model: Model) -> dict[str, tuple[int, int]]:
-    """Observation columns of each named point; a chain without shoulders has its hub there."""
-    arm = _joint(model, "arm")
-    wrist = _joint(model, "wrist")
-    shaft = _joint(model, "shaft")
-    return {
-        "shoulder": (O_JOINT_Y + arm, O_JOINT_Z + arm),
-        "wrist": (O_JOINT_Y + wrist, O_JOINT_Z + wrist),
-        "shaft": (
-            O_JOINT_Y + (wrist if shaft is None else shaft),
-            O_JOINT_Z + (wrist if shaft is None else shaft),
-        ),
-        "head": (O_FACE_Y, O_FACE_Z),
-    }
-
-
 def history(
     model: Model, row: np.ndarray, t: np.ndarray, states: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """Named histories at times ``t`` from sampled states: positions, speeds, torques, angles."""
+    """Named histories at times ``t`` from sampled states: positions, speeds, torques, angles.
+
+    Positions are the model's markers (an elementary swing has no head, the torso no wrist).
+    """
     obs = observe_many(row, t, states)
     nb = len(model.bodies)
     out: dict[str, np.ndarray] = {"t": np.asarray(t, dtype=float)}
-    for name, (y, z) in _position_columns(model).items():
-        out[f"{name}_y"] = obs[:, y]
-        out[f"{name}_z"] = obs[:, z]
-    out["head_speed"] = obs[:, O_FACE_SPEED]
-    wrist = _joint(model, "wrist")
-    out["wrist_speed"] = obs[:, O_JOINT_SPEED + wrist]
+    speeds = {}
+    for name in model.markers:
+        pos, vel = marker_points(model, row[None, :], states[None], name)
+        out[f"{name}_y"] = pos[0, :, 0]
+        out[f"{name}_z"] = pos[0, :, 1]
+        speeds[name] = np.hypot(vel[0, :, 0], vel[0, :, 1])
+    for name in ("head", "wrist"):
+        if name in speeds:
+            out[f"{name}_speed"] = speeds[name]
     zero = np.zeros(len(t))
     for key, joint in (("s", "shoulders"), ("a", "arm"), ("w", "wrist")):
         j = _joint(model, joint)
@@ -129,7 +146,7 @@ def history(
     for key, joint in (("a", "arm"), ("w", "wrist")):
         j = _joint(model, joint)
         has_stop = j is not None and np.isfinite(row[J_BASE + JOINT * j + J_QLIM])
-        out[f"tau_stop_{key}"] = obs[:, O_STOP + j] if has_stop else zero
+        out[f"tau_stop_{key}"] = obs[:, O_STOP + j] if has_stop and j is not None else zero
     shaft = _joint(model, "shaft")
     if shaft is not None:
         out["tau_shaft"] = obs[:, O_SPRING + shaft]

@@ -134,7 +134,7 @@ def test_standard_man_scales_like_bernard_hunt() -> None:
 
 
 def test_models_are_registered() -> None:
-    assert set(MODELS) == {"arm-club", "arm-club-flex", "shoulder-arm-club"}
+    assert set(MODELS) == {"arm-club", "arm-club-flex", "shoulder-arm-club", "torso", "torso-arms"}
     from sim.presets import TABLE_3, TABLE_3_COMMON
 
     flex = {
