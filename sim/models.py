@@ -60,6 +60,19 @@ class ParameterError(ValueError):
     """A parameter is unknown, missing or physically impossible; the message names it."""
 
 
+class InputError(ParameterError):
+    """A session, its manifest, a swing's additions or a club that cannot be used.
+
+    ``field`` is the path of the offending entry (``swings[3].additions[0].mass_kg``),
+    ``problem`` the message alone; ``str()`` reads "<field>: <problem>".
+    """
+
+    def __init__(self, problem: str, field: str | None = None) -> None:
+        self.field = field
+        self.problem = problem
+        super().__init__(f"{field}: {problem}" if field else problem)
+
+
 @dataclass(frozen=True)
 class Param:
     """One model parameter: its unit, meaning, default and physically allowed range."""
@@ -178,7 +191,13 @@ class Model:
     def rows(self, params: Mapping[str, ArrayLike], n: int | None = None) -> np.ndarray:
         """Chain rows (N, ROW) for a parameter table."""
         table = self.table(params, n)
-        size = next(iter(table.values())).size
+        return self.build_rows(table, next(iter(table.values())).size)
+
+    def build_rows(self, table: Mapping[str, ArrayLike], size: int) -> np.ndarray:
+        """Chain rows (``size``, ROW) from a complete table — every parameter, limits included,
+        each a float or an array of ``size`` — taken as valid: :meth:`rows` checks first, and a
+        caller that builds trial tables by the thousand checks its own way."""
+        table = dict(table)
         rows = empty_rows(size)
         rows[:, G_NB] = len(self.bodies)
         rows[:, G_JREL] = self.release_joint

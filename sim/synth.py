@@ -32,12 +32,15 @@ def synthesize(
     with independent Gaussian noise of ``noise_mm`` (mm) on every coordinate (``seed`` fixes it).
 
     Like a real recording it ends at the last sample before the ball, so a fit must simulate
-    past its own impact.  ``shoulder`` adds the lead shoulder joint (shoulder-arm-club only:
-    the arm-club models have no shoulder to record).
+    past its own impact.  ``shoulder`` adds the lead shoulder joint to a full swing
+    (shoulder-arm-club: the arm-club models have no shoulder to record).  An elementary swing
+    records what it has — the shoulder (torso), shoulder and wrist (torso-arms) — up to the
+    last sample before its end (shoulders square, hands at the ball line).
     """
     model = get_model(model) if isinstance(model, str) else model
     if shoulder and "shoulders" not in model.bodies:
         raise ParameterError(f"model {model.name!r} has no shoulder joint to record")
+    elementary = "head" not in model.markers
     if not (noise_mm >= 0.0 and np.isfinite(noise_mm)):
         raise ParameterError(f"noise {noise_mm!r} mm must be finite and non-negative")
     if not (dt > 0.0 and np.isfinite(dt)):
@@ -51,8 +54,8 @@ def synthesize(
     pos = simulate_batch(model, params, 1, t_samples=t).positions()
     clean = Recording(
         t=t,
-        wrist=pos["wrist"][0],
-        club=pos["head"][0],
-        shoulder=pos["shoulder"][0] if shoulder else None,
+        wrist=pos["wrist"][0] if "wrist" in pos else None,
+        club=pos["head"][0] if "head" in pos else None,
+        shoulder=pos["shoulder"][0] if shoulder or elementary else None,
     )
     return clean.with_noise(noise_mm * 1e-3, seed) if noise_mm > 0.0 else clean

@@ -1,0 +1,580 @@
+"""Session identification: the golfer's body and strengths from every swing of a session.
+
+One bounded least-squares problem over all swings (:class:`sim.session_model.SessionModel`):
+the shared unknowns are the body's base parameters J_s, J_a, h_a (docs/session.md), the
+strengths τ_smx, τ_amx, τ_wmx and the geometry y1, z2; each swing keeps its own starting angles
+and timing.  What the data cannot determine is fixed from the anthropometric tables (z1, the
+hands M_h, I_h — hence m_arm = M_a + M_h, which moves a swing only through its weight), and the
+body is reported both ways: the base parameters with σ, and I_s, M_a, I_a with what was fixed.
+
+Method, as :func:`sim.fit.fit`: starting angles from each recording's first frame; a scan of
+each swing's arm-torque rate τ_a1 (all swings, one batch); the swings' own parameters with the
+body held; then everything (trust-region reflective, ``x_scale`` the typical sizes); a second
+τ_a1 scan at the solution as the global check, refitting if it finds a better minimum.
+σ = √diag((JᵀJ)⁻¹) s from the stacked Jacobian at the solution, s² = Σ r² / (m − n).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+from threadpoolctl import threadpool_limits
+
+from sim.bodies import BASE, SOURCES, Body, base_parameters
+from sim.fit import POOR_FRACTION, RAMP_TIMES
+from sim.models import get_model
+from sim.presets import standard_man
+from sim.progress import CancelCheck, ProgressCallback, Tracker
+from sim.session import Session
+from sim.session_model import SessionModel, first_frame
+from sim.simulate import simulate
+from sim.trials import BudgetExpired, monotone
+
+#: Residual evaluations allowed the body-held stage, each joint run and each restart's short
+#: run of the swings' own parameters.
+OWN_NFEV = 40
+JOINT_NFEV = 80
+SCOUT_NFEV = 15
+#: Other τ_a1 minima tried per swing, and the cost drop (fraction of the swing's) that makes a
+#: restart win.
+RESTARTS = 2
+RESCAN_GAIN = 0.02
+#: A parameter the session determines has σ below this fraction of its value (5 %).
+DETERMINED = POOR_FRACTION
+#: Body values reported, and where each comes from.
+BODY_NAMES = ("I_s", "M_a", "I_a", "y1", "z2")
+FIXED_NAMES = ("z1", "M_h", "I_h")
+#: Base parameters the fit holds to the tables (docs/session.md: σ ~10 % and ~15 % even from a
+#: dozen swings); the report gives the σ each would have if estimated.
+HELD = ("m_arm", "I_h")
+
+
+@dataclass
+class SessionFitResult:
+    """A fitted session (SI).  :meth:`to_dict` is the JSON form (docs/sim-api.md)."""
+
+    base: dict[str, dict[str, Any]]
+    body: dict[str, dict[str, Any]]
+    fixed: dict[str, dict[str, Any]]
+    strengths: dict[str, dict[str, Any]]
+    determined: list[str]
+    not_determined: list[str]
+    swings: list[dict[str, Any]]
+    rms_residual_mm: float
+    noise_mm: float
+    cost: float
+    n_simulations: int
+    wall_time_s: float
+    stopped_early: bool
+    stages: list[dict[str, Any]] = field(default_factory=list)
+
+    def identified_body(self) -> Body:
+        """The body this session identified (fixed values included)."""
+        values = {n: self.body[n]["value"] for n in BODY_NAMES}
+        values |= {n: self.fixed[n]["value"] for n in FIXED_NAMES}
+        return Body(**values)
+
+    def body_version(self, session: str | int | None = None) -> dict[str, Any]:
+        """What a service stores as the golfer's identified body (docs/session.md): the
+        values a single-swing fit or search starts from, their σ, what was fixed and why, the
+        base parameters the data determined, and the session it came from."""
+        values = self.identified_body().to_dict()
+        values |= {n: s["value"] for n, s in self.strengths.items()}
+        sigma = {n: self.body[n]["sigma"] for n in BODY_NAMES}
+        sigma |= {n: s["sigma"] for n, s in self.strengths.items()}
+        return {
+            "format": "downswing-body",
+            "version": 1,
+            "values": values,
+            "sigma": sigma,
+            "fixed": {n: f["source"] for n, f in self.fixed.items()},
+            "base": {n: {"value": b["value"], "sigma": b["sigma"]} for n, b in self.base.items()},
+            "determined": list(self.determined),
+            "session": session,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "base": self.base,
+            "body": self.body,
+            "fixed": self.fixed,
+            "strengths": self.strengths,
+            "determined": self.determined,
+            "not_determined": self.not_determined,
+            "swings": self.swings,
+            "rms_residual_mm": self.rms_residual_mm,
+            "noise_mm": self.noise_mm,
+            "cost": self.cost,
+            "n_simulations": self.n_simulations,
+            "wall_time_s": self.wall_time_s,
+            "stopped_early": self.stopped_early,
+            "stages": self.stages,
+        }
+
+
+class _Run:
+    """Residual function over a subset of x (the rest held), remembering the best point seen."""
+
+    def __init__(self, sm: SessionModel, x: np.ndarray, free: np.ndarray) -> None:
+        self.sm = sm
+        self.x = x.copy()
+        self.free = free
+        self.best_x = x.copy()
+        self.best_cost = math.inf
+
+    def full(self, u: np.ndarray) -> np.ndarray:
+        x = self.x.copy()
+        x[self.free] = u
+        return x
+
+    def fun(self, u: np.ndarray) -> np.ndarray:
+        x = self.full(u)
+        r = self.sm.residuals(x)
+        cost = 0.5 * float(r @ r)
+        if cost < self.best_cost:
+            self.best_cost, self.best_x = cost, x
+        return r
+
+    def jac(self, u: np.ndarray) -> np.ndarray:
+        shared = bool(self.free[0] < len(self.sm.shared.names))
+        return self.sm.jacobian(self.full(u), shared_columns=shared)[:, self.free]
+
+    def solve(self, max_nfev: int) -> tuple[np.ndarray, float]:
+        sm, f = self.sm, self.free
+        try:
+            least_squares(
+                self.fun,
+                np.clip(self.x[f], sm.lower[f], sm.upper[f]),
+                jac=self.jac,
+                bounds=(sm.lower[f], sm.upper[f]),
+                x_scale=sm.scale[f],
+                method="trf",
+                max_nfev=max_nfev,
+                xtol=1e-10,
+                ftol=1e-10,
+            )
+        except BudgetExpired:
+            if not math.isfinite(self.best_cost):
+                raise
+        return self.best_x, self.best_cost
+
+
+def start_vector(sm: SessionModel) -> np.ndarray:
+    """A neutral first guess: the tables' body, the standard man's strengths scaled to the
+    golfer, the geometry measured by the markers, each swing's starting angles from its first
+    frame (its τ_a1 and t_w from the standard man, τ_a1 then scanned)."""
+    session = sm.session
+    table = base_parameters(sm.table)
+    man = standard_man(session.height_m, session.mass_kg)
+    shoulders = [s.recording.shoulder for s in session.swings if s.recording.shoulder is not None]
+    arms = [
+        s.recording.wrist - s.recording.shoulder
+        for s in session.swings
+        if s.recording.wrist is not None and s.recording.shoulder is not None
+    ]
+    measured = {
+        "y1": float(np.median(np.hypot(*np.vstack(shoulders).T))) if shoulders else sm.table.y1,
+        "z2": -float(np.median(np.hypot(*np.vstack(arms).T))) if arms else sm.table.z2,
+    }
+    shared = {**table, **man, **measured}
+    x = [shared[n] for n in sm.shared.names]
+    for sd in sm.swings:
+        frame = first_frame(sd, measured["y1"])
+        x += [frame.get(n, man.get(n, 0.0)) for n in sd.own]
+    return np.clip(np.array(x, dtype=float), sm.lower, sm.upper)
+
+
+def scan_tau_a1(sm: SessionModel, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each swing's cost over a scan of its τ_a1 (arm-torque build-up times τ_amx/τ_a1 of
+    RAMP_TIMES; all swings in one batch), the rest of x held: (grid (swings, G), cost (swings,
+    G)); a swing without τ_a1 has its own cost in every column."""
+    shared, own = sm.split(x)
+    tau_amx = dict(zip(sm.shared.names, shared)).get("tau_amx", 180.0)
+    grids = np.zeros((len(own), len(RAMP_TIMES)))
+    trials = []
+    for i, o in enumerate(own):
+        O = np.repeat(o[None, :], len(RAMP_TIMES), axis=0)
+        if "tau_a1" in sm.swings[i].own:
+            j = sm.swings[i].own.index("tau_a1")
+            sp = sm.own[i]
+            O[:, j] = np.clip(tau_amx / RAMP_TIMES, sp.lower[j], sp.upper[j])
+            grids[i] = O[:, j]
+        trials.append((np.repeat(shared[None, :], len(RAMP_TIMES), axis=0), O))
+    blocks = sm.run(trials)
+    return grids, np.array([0.5 * (r * r).sum(axis=1) for r in blocks])
+
+
+def _with_tau_a1(sm: SessionModel, x: np.ndarray, values: dict[int, float]) -> np.ndarray:
+    out = x.copy()
+    for i, v in values.items():
+        out[sm.own_slice(i).start + sm.swings[i].own.index("tau_a1")] = v
+    return out
+
+
+def _local_minima(cost: np.ndarray) -> list[int]:
+    c = np.concatenate([[np.inf], cost, [np.inf]])
+    idx = [i - 1 for i in range(1, len(c) - 1) if c[i] <= c[i - 1] and c[i] <= c[i + 1]]
+    return sorted(idx, key=lambda i: cost[i])
+
+
+def swing_costs(sm: SessionModel, x: np.ndarray) -> np.ndarray:
+    """½ Σ r² of each swing at x."""
+    r = sm.residuals(x)
+    starts, ends = _bounds(sm)
+    return np.array([0.5 * float(r[a:b] @ r[a:b]) for a, b in zip(starts, ends)])
+
+
+def restart_tau_a1(
+    sm: SessionModel, x: np.ndarray, best_only: bool = False
+) -> tuple[np.ndarray, list[int]]:
+    """The global check on each swing's τ_a1, whose cost has several minima (NOTES.md's arm
+    ramps of ~8, 40 and 70 ms): scan it, then from each swing's best other minima refit that
+    swing's own parameters (the body held; all swings at once, being independent given it)
+    and keep, swing by swing, whichever start ends lowest.  ``best_only`` just takes each
+    swing's best scan point (the first start, before anything is fitted)."""
+    grids, scan = scan_tau_a1(sm, x)
+    has = [i for i, sd in enumerate(sm.swings) if "tau_a1" in sd.own]
+    if best_only:
+        return _with_tau_a1(sm, x, {i: float(grids[i, np.argmin(scan[i])]) for i in has}), has
+    current = swing_costs(sm, x)
+    starts: dict[int, list[float]] = {}
+    for i in has:
+        now = x[sm.own_slice(i).start + sm.swings[i].own.index("tau_a1")]
+        picks: list[float] = []
+        for j in _local_minima(scan[i]):
+            g = float(grids[i, j])
+            if abs(g - now) > 0.25 * now and all(abs(g - p) > 0.25 * p for p in picks):
+                picks.append(g)
+            if len(picks) == RESTARTS:
+                break
+        starts[i] = picks
+    own_idx = np.arange(len(sm.shared.names), sm.n)
+    best = x.copy()
+    best_cost = current.copy()
+    moved: list[int] = []
+    for k in range(RESTARTS):
+        trial = {i: p[k] for i, p in starts.items() if len(p) > k}
+        if not trial:
+            break
+        xk, _ = _Run(sm, _with_tau_a1(sm, x, trial), own_idx).solve(SCOUT_NFEV)
+        ck = swing_costs(sm, xk)
+        for i in trial:
+            if ck[i] < (1.0 - RESCAN_GAIN) * best_cost[i]:
+                best[sm.own_slice(i)] = xk[sm.own_slice(i)]
+                best_cost[i] = ck[i]
+                moved.append(i)
+    return best, sorted(set(moved))
+
+
+def fit_session(
+    session: Session,
+    progress: ProgressCallback | None = None,
+    cancel: CancelCheck | None = None,
+    time_budget: float | None = None,
+    late: bool = False,
+) -> SessionFitResult:
+    """Identify the golfer's body and strengths from ``session`` (docs/sim-api.md).
+
+    ``late`` frees each swing's late torque slopes (τ_s2, t_s, τ_a2, t_a) too.  On budget
+    expiry the best fit so far is returned with ``stopped_early``; cancelling raises
+    :class:`sim.progress.Cancelled`.
+    """
+    # The least-squares steps factor a few-thousand-by-hundred Jacobian: BLAS threads fighting
+    # the integrator's threads (and other work) for two cores make that 40 times slower.
+    with threadpool_limits(1, user_api="blas"):
+        return _fit_session(session, progress, cancel, time_budget, late)
+
+
+def _fit_session(
+    session: Session,
+    progress: ProgressCallback | None,
+    cancel: CancelCheck | None,
+    time_budget: float | None,
+    late: bool,
+) -> SessionFitResult:
+    t0 = time.monotonic()
+    tracker = Tracker(monotone(progress), cancel, time_budget)
+    sm = SessionModel(session, late=late, tracker=tracker)
+    stages: list[dict[str, Any]] = []
+    stopped = False
+    x = start_vector(sm)
+    cost = math.inf
+    body = [i for i, n in enumerate(sm.shared.names) if n in BASE]
+    held_body = np.array([i for i in range(sm.n) if i not in body])
+    every = np.arange(sm.n)
+    try:
+        sm.fraction, sm.message = 0.0, "scanning each swing's arm-torque rate"
+        x, _ = restart_tau_a1(sm, x, best_only=True)
+        # Strengths absorb most of a wrong body (a heavier arm with a stronger shoulder draws
+        # the same swing), so with the body held at the tables every swing can be matched
+        # first; the body is then freed from there.
+        sm.fraction, sm.message = 0.05, "strengths and every swing, body at the tables"
+        x, cost = _Run(sm, x, held_body).solve(OWN_NFEV)
+        stages.append({"stage": "body held", "cost": cost, "n_simulations": sm.n_simulations})
+        tracker.report(0.2, "strengths fitted", cost)
+        sm.fraction, sm.message = 0.2, "restarts over each swing's arm-torque rate"
+        x, moved = restart_tau_a1(sm, x)
+        stages.append({"stage": "tau_a1 restarts", "swings_moved": moved})
+        for round_ in range(2):
+            sm.fraction = 0.3 + 0.3 * round_
+            sm.message = "body, strengths and every swing together"
+            x, cost = _Run(sm, x, every).solve(JOINT_NFEV)
+            stages.append({"stage": "joint", "cost": cost, "n_simulations": sm.n_simulations})
+            tracker.report(sm.fraction + 0.2, "joint fit done", cost)
+            sm.fraction, sm.message = (
+                sm.fraction + 0.2,
+                "restarts over each swing's arm-torque rate",
+            )
+            x, moved = restart_tau_a1(sm, x)
+            stages.append({"stage": "tau_a1 restarts", "swings_moved": moved})
+            if not moved:
+                break
+        else:
+            x, cost = _Run(sm, x, every).solve(JOINT_NFEV)
+            stages.append({"stage": "joint", "cost": cost, "n_simulations": sm.n_simulations})
+    except BudgetExpired:
+        stopped = True
+    sm.fraction, sm.message = 0.95, "uncertainties"
+    result = _result(sm, x, cost, stages, stopped, t0)
+    tracker.report(1.0, "session fit done", cost)
+    return result
+
+
+# --- uncertainties and the report --------------------------------------------------------------
+
+
+def covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.ndarray:
+    """s² (JᵀJ)⁻¹ (pseudo-inverse in scaled coordinates: an undetermined direction gets an
+    infinite variance rather than an invented one)."""
+    Js = J * scale[None, :]
+    norms = np.linalg.norm(Js, axis=0)
+    live = norms > 1e-9 * max(norms.max(), 1e-300)
+    cov = np.full((J.shape[1], J.shape[1]), np.nan)
+    inv = np.linalg.pinv(Js[:, live].T @ Js[:, live], rcond=1e-13, hermitian=True)
+    cov[np.ix_(live, live)] = inv * s2 * np.outer(scale[live], scale[live])
+    for i in np.flatnonzero(~live):
+        cov[i, i] = np.inf
+    return cov
+
+
+def _sigma(v: float) -> float | None:
+    return float(math.sqrt(v)) if math.isfinite(v) and v >= 0 else None
+
+
+def _result(
+    sm: SessionModel,
+    x: np.ndarray,
+    cost: float,
+    stages: list[dict[str, Any]],
+    stopped: bool,
+    t0: float,
+) -> SessionFitResult:
+    ns = len(sm.shared.names)
+    names = list(sm.shared.names)
+    shared = dict(zip(names, x[:ns]))
+    body = {k: float(v) for k, v in sm.body(shared).items()}
+    base_now = base_parameters(Body(**body))
+    J = Jp = None
+    probe = SessionModel(sm.session, base=BASE, late=any("t_a" in d.own for d in sm.swings))
+    xp = _embed(probe, sm, x)
+    if not stopped:
+        try:
+            J = sm.jacobian(x)
+            # The base parameters the fit holds to the tables (m_arm, I_h) freed too: the σ each
+            # would have if the data were asked for it, and the others' σ without the tables.
+            probe.tracker = sm.tracker
+            probe.fraction, probe.message = 0.97, "uncertainties without the tables"
+            Jp = probe.jacobian(xp)
+            sm.n_simulations += probe.n_simulations
+        except BudgetExpired:
+            stopped = True
+    sm.budgeted = False  # the report is made whatever the budget says
+    r = sm.residuals(x)
+    sm.n_simulations += len(sm.swings)
+    s2 = float(r @ r) / max(1, r.size - sm.n)
+    sig: dict[str, float | None] = dict.fromkeys([*names, *HELD])
+    sig_free: dict[str, float | None] = dict.fromkeys([*names, *BODY_NAMES])
+    sig_full: dict[str, float | None] = dict.fromkeys([*names, *BODY_NAMES])
+    body_sig: dict[str, float | None] = dict.fromkeys(BODY_NAMES)
+    own_sig: list[dict[str, float | None]] = [dict.fromkeys(sd.own) for sd in sm.swings]
+    if J is not None and Jp is not None:
+        cov = covariance(J, s2, sm.scale)
+        for i, n in enumerate(names):
+            sig[n] = _sigma(cov[i, i])
+        for i, sd in enumerate(sm.swings):
+            for j, n in enumerate(sd.own):
+                k = sm.own_slice(i).start + j
+                own_sig[i][n] = _sigma(cov[k, k])
+        G = _body_gradient(sm, x[:ns])
+        cb = G @ cov[:ns, :ns] @ G.T
+        for i, n in enumerate(BODY_NAMES):
+            body_sig[n] = _sigma(cb[i, i])
+        # The full swings alone: their rows and the columns they move.
+        rows = _rows_of(sm, [i for i, sd in enumerate(sm.swings) if sd.swing.kind == "full"])
+        if rows.size:
+            cols = np.flatnonzero(np.any(J[rows] != 0.0, axis=0))
+            sub = covariance(J[np.ix_(rows, cols)], s2, sm.scale[cols])
+            full = np.full((sm.n, sm.n), np.inf)
+            full[np.ix_(cols, cols)] = sub
+            for i, n in enumerate(names):
+                sig_full[n] = _sigma(full[i, i])
+            if np.all(np.isfinite(full[:ns, :ns])):
+                cfull = G @ full[:ns, :ns] @ G.T
+                for i, n in enumerate(BODY_NAMES):
+                    sig_full[n] = _sigma(cfull[i, i])
+        free = covariance(Jp, s2, probe.scale)
+        pn = list(probe.shared.names)
+        for n in [*names, *HELD]:
+            if n in pn:
+                k = pn.index(n)
+                if n in HELD:
+                    sig[n] = _sigma(free[k, k])
+                else:
+                    sig_free[n] = _sigma(free[k, k])
+        Gp = _body_gradient(probe, xp[: len(pn)])
+        cf = Gp @ free[: len(pn), : len(pn)] @ Gp.T
+        for i, n in enumerate(BODY_NAMES):
+            sig_free[n] = _sigma(cf[i, i])
+
+    def entry(value: float, name: str, unit: str) -> dict[str, Any]:
+        s = body_sig[name] if name in BODY_NAMES else sig[name]
+        free = sig_free.get(name)
+        return {
+            "value": value,
+            "sigma": s,
+            "sigma_full_swings_only": sig_full.get(name),
+            "sigma_tables_free": free,
+            # Determined: by the data, whatever the tables say (σ with m_arm and I_h free too).
+            "determined": free is not None and free <= DETERMINED * abs(value),
+            "determined_given_tables": s is not None and s <= DETERMINED * abs(value),
+            "unit": unit,
+        }
+
+    base_out = {}
+    for b in BASE:
+        if b in sm.base:
+            base_out[b] = {**entry(base_now[b], b, BASE[b][0]), "estimated": True}
+        elif b in HELD:
+            base_out[b] = {
+                "value": base_now[b],
+                "sigma_if_estimated": sig[b],
+                "estimated": False,
+                "determined": False,
+                "source": "the tables' z1 and M_h" if b == "m_arm" else SOURCES["I_h"],
+                "unit": BASE[b][0],
+            }
+    strengths = {n: entry(float(shared[n]), n, "N m") for n in names if n.startswith("tau_")}
+    via = "from J_s, J_a and h_a, with z1 and M_h fixed"
+    body_out = {
+        n: {
+            **entry(body[n], n, "kg m^2" if n.startswith("I") else ("kg" if n == "M_a" else "m")),
+            "via": via if n in ("I_s", "M_a", "I_a") else "measured by the markers",
+        }
+        for n in BODY_NAMES
+        if n in ("I_s", "M_a", "I_a") or n in names
+    }
+    fixed = {
+        n: {
+            "value": body[n],
+            "source": "given in the session" if n in sm.session.fixed else SOURCES[n],
+        }
+        for n in FIXED_NAMES
+    }
+    reported = {**{k: v for k, v in base_out.items() if v["estimated"]}, **strengths, **body_out}
+    determined = [n for n, d in reported.items() if d["determined"]]
+    not_determined = [n for n, d in base_out.items() if not d["estimated"]]
+    not_determined += [n for n, d in reported.items() if not d["determined"]]
+    not_determined += [n for n in FIXED_NAMES if n not in not_determined]
+    starts, ends = _bounds(sm)
+    squares = [(r[a:b] ** 2)[: sd.data_mm.size] for sd, a, b in zip(sm.swings, starts, ends)]
+    swings = [
+        _swing_report(sm, i, x, own_sig[i], float(math.sqrt(np.mean(sq))))
+        for i, sq in enumerate(squares)
+    ]
+    sm.n_simulations += len(swings)
+    return SessionFitResult(
+        base=base_out,
+        body=body_out,
+        fixed=fixed,
+        strengths=strengths,
+        determined=determined,
+        not_determined=not_determined,
+        swings=swings,
+        rms_residual_mm=float(math.sqrt(np.concatenate(squares).mean())),
+        noise_mm=math.sqrt(s2),
+        cost=cost,
+        n_simulations=sm.n_simulations,
+        wall_time_s=time.monotonic() - t0,
+        stopped_early=stopped,
+        stages=stages,
+    )
+
+
+def _bounds(sm: SessionModel) -> tuple[list[int], list[int]]:
+    ends = np.cumsum(sm.sizes())
+    starts = np.concatenate([[0], ends[:-1]])
+    return [int(a) for a in starts], [int(b) for b in ends]
+
+
+def _rows_of(sm: SessionModel, swings: list[int]) -> np.ndarray:
+    starts, ends = _bounds(sm)
+    if not swings:
+        return np.zeros(0, dtype=int)
+    return np.concatenate([np.arange(starts[i], ends[i]) for i in swings])
+
+
+def _embed(probe: SessionModel, sm: SessionModel, x: np.ndarray) -> np.ndarray:
+    """x of ``sm`` in ``probe``'s layout (which also carries m_arm, at its implied value)."""
+    ns = len(sm.shared.names)
+    shared = dict(zip(sm.shared.names, x[:ns]))
+    body = {k: float(v) for k, v in sm.body(shared).items()}
+    implied = base_parameters(Body(**body))
+    values = [shared.get(n, implied.get(n)) for n in probe.shared.names]
+    return np.concatenate([np.array(values, dtype=float), x[ns:]])
+
+
+def _body_gradient(sm: SessionModel, shared: np.ndarray) -> np.ndarray:
+    """∂(I_s, M_a, I_a, y1, z2)/∂(shared parameters of ``sm``) by central differences of the
+    exact map from base parameters to a body (z1 fixed, and M_h unless m_arm is estimated)."""
+    names = sm.shared.names
+
+    def values(v: np.ndarray) -> np.ndarray:
+        b = sm.body(dict(zip(names, v)))
+        return np.array([float(b[n]) for n in BODY_NAMES])
+
+    G = np.zeros((len(BODY_NAMES), shared.size))
+    for j in range(shared.size):
+        h = 1e-6 * max(abs(shared[j]), sm.shared.scale[j])
+        e = np.zeros(shared.size)
+        e[j] = h
+        G[:, j] = (values(shared + e) - values(shared - e)) / (2 * h)
+    return G
+
+
+def _swing_report(
+    sm: SessionModel, i: int, x: np.ndarray, sig: dict[str, float | None], res: float
+) -> dict[str, Any]:
+    """One swing of the fit: its own parameters with σ, residual, and its model swing."""
+    sd = sm.swings[i]
+    shared, own = sm.split(x)
+    params = {
+        k: float(np.atleast_1d(v)[0])
+        for k, v in sm.parameters(i, shared[None, :], own[i][None, :]).items()
+    }
+    model = get_model(sd.swing.model)
+    params = {k: v for k, v in params.items() if k in model.parameters}
+    swing = simulate(model, params)
+    return {
+        **sd.swing.describe(),
+        "model": model.name,
+        "own": {n: {"value": params[n], "sigma": sig[n]} for n in sd.own},
+        "parameters": params,
+        "rms_residual_mm": res,
+        "impact_speed": swing.impact_speed if swing.reached_ball else None,
+        "impact_time": swing.impact_time if swing.reached_ball else None,
+    }
