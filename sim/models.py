@@ -86,6 +86,8 @@ class Param:
     #: Without a default, an optional parameter left out is simply absent from the table (the
     #: model then does without it); a required one raises.
     optional: bool = False
+    #: The only values allowed (a switch), or None.
+    choices: tuple[float, ...] | None = None
 
 
 def _positive(unit: str, doc: str, default: float | None = None) -> Param:
@@ -171,10 +173,14 @@ class Model:
             else:
                 bad |= values < spec.lower
             bad |= values > spec.upper
+            if spec.choices is not None:
+                bad |= ~np.isin(values, spec.choices)
             if bad.any():
                 i = int(np.argmax(bad))
                 where = f" (set {i})" if values.size > 1 else ""
                 bounds = f"{'(' if spec.lower_open else '['}{spec.lower:g}, {spec.upper:g}]"
+                if spec.choices is not None:
+                    bounds = "{" + ", ".join(f"{c:g}" for c in spec.choices) + "}"
                 raise ParameterError(
                     f"parameter {name!r} = {values[i]:g}{where} is outside {bounds} {spec.unit}: "
                     f"{spec.doc}"
@@ -422,21 +428,29 @@ SAC_PARAMS: dict[str, Param] = {
         True,
     ),
     # The paper fits z5 alone and leaves open whether the shaft-and-head mass centre moves with
-    # a fitted face.  Two readings (docs/session.md measures both): with z4 given, the mass
-    # centre stays where the club puts it (Table 3 read literally, a club of known make);
-    # without it, it follows the face d_face behind it (Table 3: z5 − z4 = 0.124 m), so that a
-    # fitted longer club is a longer club.
+    # a fitted face.  Two readings (docs/session.md measures both and says why the first is the
+    # default): the mass centre stays at z4, where the club puts it (Table 3 read literally; the
+    # presets and the club library give z4), or it follows the face d_face behind it (Table 3:
+    # z5 − z4 = 0.124 m), so that a fitted longer club is a longer club.  A parameter set
+    # without z4 (saved before it existed) reads the second way.
     "z4": Param(
         "m",
-        "shaft-and-head mass centre in the grip body with the shaft straight (signed); "
-        "absent: z5 + d_face, following the face",
+        "shaft-and-head mass centre in the grip body with the shaft straight (signed)",
         None,
         -math.inf,
         0.0,
         True,
         optional=True,
     ),
-    "d_face": _nonneg("m", "head mass centre to face centre along the shaft (without z4)", 0.124),
+    "head_follows_face": Param(
+        "1",
+        "1: the shaft-and-head mass centre follows the face (z5 + d_face); 0: it stays at z4",
+        0.0,
+        0.0,
+        1.0,
+        choices=(0.0, 1.0),
+    ),
+    "d_face": _nonneg("m", "head mass centre to face centre along the shaft (face reading)", 0.124),
     "C_sa": _nonneg("N m/rad", "arm-stop stiffness", 5000.0),
     "D_sa": _nonneg("N m s/rad", "arm-stop damping coefficient", 5.0),
     # A 90° shoulder turn at the top of the backswing (NOTES.md): the re-derivation found the
@@ -466,7 +480,8 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _body(rows, 0, 0.0, p["I_s"], (0.0, 0.0), (p["y1"], 0.0))
     _body(rows, 1, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, p["z2"]))
     _body(rows, 2, p["M_g"], p["I_g"], (0.0, -p["z_g"]), (0.0, p["z3"]))
-    z4 = p["z4"] if "z4" in p else p["z5"] + p["d_face"]
+    follows = p["z5"] + p["d_face"]
+    z4 = np.where(p["head_follows_face"] > 0.5, follows, p["z4"]) if "z4" in p else follows
     _body(rows, 3, p["M_s"], p["I_c"], (0.0, z4 - p["z3"]), (0.0, 0.0))
     _face(rows, (0.0, p["z5"] - p["z3"]))
     # Shoulder: full torque after a tanh(λt) build-up, then the signed slope τ_s2 after t_s,

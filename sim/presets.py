@@ -188,8 +188,19 @@ STANDARD_HEIGHT = 1.83
 STANDARD_MASS = 90.0
 
 
-def shoulder_arm_club(golfer: str) -> dict[str, float]:
-    """Shoulder-arm-club parameters of one of the paper's golfers (Tables 3, 4 and his vector)."""
+#: How the shaft-and-head mass centre is read when z5 differs from Table 3's club (a fitted
+#: face): "table" keeps it where Table 3 puts it (z4), "face" moves it with the face.
+HEAD_READINGS = ("table", "face")
+
+
+def shoulder_arm_club(golfer: str, head: str = "table") -> dict[str, float]:
+    """Shoulder-arm-club parameters of one of the paper's golfers (Tables 3, 4 and his vector).
+
+    ``head``: the reading of the shaft-and-head mass centre (:data:`HEAD_READINGS`; the models'
+    ``z4`` and ``head_follows_face``, docs/session.md).
+    """
+    if head not in HEAD_READINGS:
+        raise ParameterError(f"unknown head reading {head!r} (known: {', '.join(HEAD_READINGS)})")
     t3 = TABLE_3[golfer]
     params = {
         **TABLE_3_COMMON,
@@ -198,8 +209,11 @@ def shoulder_arm_club(golfer: str) -> dict[str, float]:
         "M_g": t3["M_g"],
         "M_s": t3["M_s"],
         # The grip body's shaft joint sits z3 − z2 below the wrist (Table 3 distances are from
-        # n0 in the arm-club line-up); the head mass centre sits z5 − z4 behind the face.
+        # n0 in the arm-club line-up), the shaft-and-head mass centre z4 − z2 below it, and in
+        # the face reading it sits z5 − z4 behind the face.
         "z3": -(t3["z3"] - t3["z2"]),
+        "z4": -(t3["z4"] - t3["z2"]),
+        "head_follows_face": 1.0 if head == "face" else 0.0,
         "d_face": t3["z5"] - t3["z4"],
         **TABLE_4[golfer],
         **dict(zip(VECTOR_NAMES, VECTORS[golfer])),

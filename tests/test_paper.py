@@ -126,8 +126,9 @@ def test_torque_factoring_with_times_scaled_is_exact() -> None:
 
 @pytest.mark.parametrize("golfer", ["bjh", "gmh", "gw"])
 def test_golfers_impact_speeds_near_the_papers(golfer: str) -> None:
-    """55.3, 53.7, 57.7 m/s: we get 57.40, 53.00, 57.37 with the documented choices (grip mass
-    centre at the wrist, 90° shoulder turn, arm mass centre from the shoulder joint).
+    """55.3, 53.7, 57.7 m/s: we get 57.30, 52.89, 57.33 with the documented choices (grip mass
+    centre at the wrist, 90° shoulder turn, arm mass centre from the shoulder joint, the
+    shaft-and-head mass centre where Table 3 puts it).
 
     ±4 %: the paper leaves those choices open and the speed moves 5–17 % with the grip mass
     centre alone (NOTES.md); B. J. Hunt is the furthest, +3.8 %.
