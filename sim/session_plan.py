@@ -1,0 +1,346 @@
+"""Experiment design: which swing to record next, and the smallest protocol that identifies the
+golfer.
+
+On the linearised model (docs/session.md): each candidate swing (kind × addition × size) is
+simulated at the current estimate of the golfer, and its Jacobian gives the information it
+carries about the shared parameters once its own starting angles and timing are eliminated
+(the Schur complement F_c = (J_sᵀJ_s − J_sᵀJ_o (J_oᵀJ_o)⁻¹ J_oᵀJ_s) / σ²).  Swings are independent,
+so a protocol's information is the sum of its swings' and the session's own.
+
+Criterion: A-optimal on the relative variances of the quantities a coach reads — I_s, M_a, I_a
+(with z1 and the hands fixed, as the fit reports them) and τ_smx, τ_amx, τ_wmx: a swing ranks by
+Σ (σ_k / value_k)² after adding it.  A weak prior (each shared parameter known to 100 %) keeps
+the criterion finite before the data determine everything.  The recommended protocol is built
+greedily (the best next swing, again and again, repeats allowed) until every target is
+identified — 3σ within 5 % for the body, within 3 % for the strengths, the acceptance figures of
+docs/session.md — then pruned of any swing it can do without.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from sim.bodies import Addition, Body, base_parameters
+from sim.clubs import CLUBS, PAPER_DRIVER
+from sim.progress import CancelCheck, ProgressCallback, Tracker
+from sim.protocols import (
+    BALL,
+    BAR,
+    HANDS,
+    Golfer,
+    SwingSpec,
+    head_weight,
+    preset_golfer,
+    synthesize_session,
+)
+from sim.session import Session
+from sim.session_fit import SessionFitResult
+from sim.session_model import SessionModel, first_frame
+from sim.trials import monotone
+
+#: What the plan aims at: relative σ of each target ≤ target / CONFIDENCE.
+TARGETS = {"I_s": 0.05, "M_a": 0.05, "I_a": 0.05, "tau_smx": 0.03, "tau_amx": 0.03, "tau_wmx": 0.03}
+CONFIDENCE = 3.0
+#: Prior: each shared parameter known to within this fraction of its value (1 σ).
+PRIOR = 1.0
+MAX_SWINGS = 30
+#: A 2.5 kg and an 8 kg bar (same 1.2 m), a 1 kg and a 3 kg ball, 0.5 kg and 2 kg at the hands.
+SMALL_BAR = Addition("shoulders", 2.0, 0.0, 2.0 * 1.2**2 / 12)
+BIG_BAR = Addition("shoulders", 8.0, 0.0, 8.0 * 1.2**2 / 12)
+SMALL_BALL = Addition("grip", 1.0, 0.11, 2.0 / 3 * 1.0 * 0.09**2)
+BIG_BALL = Addition("grip", 3.0, 0.13, 2.0 / 3 * 3.0 * 0.11**2)
+
+
+def candidates(club: str = "paper-driver") -> tuple[SwingSpec, ...]:
+    """The swings a coach can record: each kind plain and with the additions of
+    :mod:`sim.protocols` in a few sizes."""
+    c = CLUBS.get(club, PAPER_DRIVER)
+    return (
+        SwingSpec("torso"),
+        SwingSpec("torso", (SMALL_BAR,)),
+        SwingSpec("torso", (BAR,)),
+        SwingSpec("torso", (BIG_BAR,)),
+        SwingSpec("torso-arms"),
+        SwingSpec("torso-arms", (SMALL_BALL,)),
+        SwingSpec("torso-arms", (BALL,)),
+        SwingSpec("torso-arms", (BIG_BALL,)),
+        SwingSpec("torso-arms", (BAR,)),
+        SwingSpec("full", (), club),
+        SwingSpec("full", (Addition("grip", 0.5, 0.0),), club),
+        SwingSpec("full", (HANDS,), club),
+        SwingSpec("full", (Addition("grip", 2.0, 0.0),), club),
+        SwingSpec("full", (BAR,), club),
+        SwingSpec("full", (head_weight(0.025, c),), club),
+        SwingSpec("full", (head_weight(0.05, c),), club),
+    )
+
+
+@dataclass
+class PlanResult:
+    """A ranking of the next swings and a recommended protocol (:meth:`to_dict`: JSON)."""
+
+    criterion: str
+    noise_mm: float
+    golfer: dict[str, Any]
+    current: dict[str, float | None]
+    ranking: list[dict[str, Any]]
+    protocol: list[dict[str, Any]]
+    protocol_sigma: dict[str, float | None]
+    meets_targets: bool
+    targets: dict[str, float]
+    n_simulations: int
+    wall_time_s: float
+    #: The recommended protocol as swing specifications (for :func:`synthesize_session`).
+    swings: list[SwingSpec] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "criterion": self.criterion,
+            "noise_mm": self.noise_mm,
+            "golfer": self.golfer,
+            "current": self.current,
+            "ranking": self.ranking,
+            "protocol": self.protocol,
+            "protocol_sigma": self.protocol_sigma,
+            "meets_targets": self.meets_targets,
+            "targets": self.targets,
+            "n_simulations": self.n_simulations,
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+class _Information:
+    """Shared-parameter information of swings, and the targets' relative σ from a total."""
+
+    def __init__(self, sm: SessionModel, x: np.ndarray, noise_mm: float) -> None:
+        self.sm = sm
+        self.x = x
+        ns = len(sm.shared.names)
+        self.ns = ns
+        J = sm.jacobian(x)
+        starts = np.concatenate([[0], np.cumsum(sm.sizes())])
+        self.per_swing = []
+        for i in range(len(sm.swings)):
+            rows = slice(int(starts[i]), int(starts[i + 1]))
+            Js = J[rows, :ns]
+            Jo = J[rows, sm.own_slice(i)]
+            F = Js.T @ Js
+            if Jo.shape[1]:
+                A = Jo.T @ Jo
+                B = Jo.T @ Js
+                F = F - B.T @ np.linalg.pinv(A, hermitian=True) @ B
+            self.per_swing.append(F / noise_mm**2)
+        values = x[:ns]
+        self.prior = np.diag(1.0 / (PRIOR * np.maximum(np.abs(values), sm.shared.scale)) ** 2)
+        self.values = {**_targets(sm, values)}
+        self.G = _target_gradient(sm, values)
+
+    def sigma(self, F: np.ndarray) -> dict[str, float]:
+        cov = np.linalg.inv(F + self.prior)
+        c = self.G @ cov @ self.G.T
+        return {
+            k: float(math.sqrt(max(c[i, i], 0.0)) / abs(v))
+            for i, (k, v) in enumerate(self.values.items())
+        }
+
+
+def _targets(sm: SessionModel, shared: np.ndarray) -> dict[str, float]:
+    names = sm.shared.names
+    body = sm.body(dict(zip(names, shared)))
+    out = {n: float(body[n]) for n in ("I_s", "M_a", "I_a")}
+    for n in ("tau_smx", "tau_amx", "tau_wmx"):
+        out[n] = float(shared[names.index(n)])
+    return out
+
+
+def _target_gradient(sm: SessionModel, shared: np.ndarray) -> np.ndarray:
+    base = np.array(list(_targets(sm, shared).values()))
+    G = np.zeros((base.size, shared.size))
+    for j in range(shared.size):
+        h = 1e-6 * max(abs(shared[j]), sm.shared.scale[j])
+        e = np.zeros(shared.size)
+        e[j] = h
+        up = np.array(list(_targets(sm, shared + e).values()))
+        down = np.array(list(_targets(sm, shared - e).values()))
+        G[:, j] = (up - down) / (2 * h)
+    return G
+
+
+def _criterion(sigma: dict[str, float]) -> float:
+    return float(sum(v * v for v in sigma.values()))
+
+
+def _meets(sigma: dict[str, float]) -> bool:
+    return all(sigma[k] <= TARGETS[k] / CONFIDENCE for k in TARGETS)
+
+
+def golfer_of_fit(fit: SessionFitResult, session: Session) -> Golfer:
+    """The golfer a fit identified, with the mean timing of his swings of each kind."""
+    timing: dict[str, list[float]] = {}
+    for s in fit.swings:
+        for n, v in s["own"].items():
+            timing.setdefault(n, []).append(v["value"])
+    mean = {n: float(np.mean(v)) for n, v in timing.items()}
+    base = preset_golfer("gmh").timing
+    strengths = {n: s["value"] for n, s in fit.strengths.items()}
+    return Golfer(
+        fit.identified_body(),
+        {"tau_smx": 200.0, "tau_amx": 180.0, "tau_wmx": 30.0, **strengths},
+        {**base, **mean},
+        session.height_m,
+        session.mass_kg,
+    )
+
+
+def plan_session(
+    golfer: Golfer,
+    session: Session | None = None,
+    fit: SessionFitResult | None = None,
+    noise_mm: float | None = None,
+    club: str = "paper-driver",
+    progress: ProgressCallback | None = None,
+    cancel: CancelCheck | None = None,
+) -> PlanResult:
+    """Rank the next swings to record and recommend the smallest protocol (module docstring).
+
+    ``golfer``: where the model is linearised (the fitted golfer, :func:`golfer_of_fit`, or a
+    preset's for a first session); ``session`` and its ``fit``: what is already recorded (its
+    swings' information is counted at the fitted parameters); ``noise_mm``: the markers' noise
+    (default the fit's estimate, else 3 mm); ``club``: the club of the candidate full swings.
+    """
+    with threadpool_limits(1, user_api="blas"):
+        return _plan(golfer, session, fit, noise_mm, club, progress, cancel)
+
+
+def _plan(
+    golfer: Golfer,
+    session: Session | None,
+    fit: SessionFitResult | None,
+    noise_mm: float | None,
+    club: str,
+    progress: ProgressCallback | None,
+    cancel: CancelCheck | None,
+) -> PlanResult:
+    t0 = time.monotonic()
+    tracker = Tracker(monotone(progress), cancel, None)
+    noise = noise_mm if noise_mm is not None else (fit.noise_mm if fit is not None else 3.0)
+    cands = candidates(club)
+    tracker.report(0.0, "simulating the candidate swings")
+    pool, _ = synthesize_session(golfer, cands, noise_mm=0.0, vary=False)
+    pool_model = SessionModel(pool, tracker=tracker)
+    xc = _truth_vector(pool_model, golfer)
+    tracker.report(0.3, "their information")
+    info = _Information(pool_model, xc, noise)
+    total = np.zeros((info.ns, info.ns))
+    n_sim = pool_model.n_simulations
+    if session is not None:
+        if fit is None:
+            raise ValueError("a session's plan needs its fit (sim.fit_session)")
+        sm = SessionModel(session, tracker=tracker)
+        xs = _fit_vector(sm, fit)
+        tracker.report(0.5, "the session's information")
+        own = _Information(sm, xs, noise)
+        n_sim += sm.n_simulations
+        index = [pool_model.shared.names.index(n) for n in sm.shared.names]
+        for F in own.per_swing:
+            total[np.ix_(index, index)] += F
+    current = info.sigma(total)
+    tracker.report(0.8, "ranking")
+    ranking = []
+    for spec, F in zip(cands, info.per_swing):
+        sig = info.sigma(total + F)
+        worst = max(current, key=lambda k: current[k] / TARGETS[k])
+        ranking.append(
+            {
+                "swing": spec.to_dict(),
+                "label": spec.label(),
+                "criterion": _criterion(sig),
+                "sigma": sig,
+                "largest_sigma_before": {"name": worst, "sigma": current[worst]},
+                "largest_sigma_after": sig[worst],
+            }
+        )
+    order = sorted(range(len(cands)), key=lambda i: ranking[i]["criterion"])
+    ranking = [ranking[i] for i in order]
+    chosen = _greedy(info, total)
+    protocol_sigma = info.sigma(
+        total + sum((info.per_swing[i] for i in chosen), np.zeros_like(total))
+    )
+    tracker.report(1.0, "plan done")
+    result = PlanResult(
+        criterion=(
+            "A-optimal: Σ (σ/value)² of I_s, M_a, I_a (z1 and the hands fixed) and τ_smx, "
+            "τ_amx, τ_wmx on the linearised model"
+        ),
+        noise_mm=noise,
+        golfer=golfer.to_dict(),
+        current={k: (v if v < PRIOR * 0.99 else None) for k, v in current.items()},
+        ranking=ranking,
+        protocol=[{"swing": cands[i].to_dict(), "label": cands[i].label()} for i in chosen],
+        protocol_sigma=protocol_sigma,
+        meets_targets=_meets(protocol_sigma),
+        targets={k: v / CONFIDENCE for k, v in TARGETS.items()},
+        n_simulations=n_sim,
+        wall_time_s=time.monotonic() - t0,
+        swings=[cands[i] for i in chosen],
+    )
+    return result
+
+
+def _greedy(info: _Information, total: np.ndarray) -> list[int]:
+    """Best next swing again and again until the targets are met, then drop what is not needed
+    (the last-added first)."""
+    chosen: list[int] = []
+    F = total.copy()
+    while not _meets(info.sigma(F)) and len(chosen) < MAX_SWINGS:
+        best = min(
+            range(len(info.per_swing)),
+            key=lambda i: _criterion(info.sigma(F + info.per_swing[i])),
+        )
+        chosen.append(best)
+        F = F + info.per_swing[best]
+    if not _meets(info.sigma(F)):
+        return chosen
+    for i in reversed(range(len(chosen))):
+        rest = chosen[:i] + chosen[i + 1 :]
+        Fr = total + sum((info.per_swing[j] for j in rest), np.zeros_like(total))
+        if _meets(info.sigma(Fr)):
+            chosen = rest
+    return sorted(chosen, key=lambda i: i)
+
+
+def _truth_vector(sm: SessionModel, golfer: Golfer) -> np.ndarray:
+    values = {
+        **base_parameters(golfer.body),
+        **golfer.strengths,
+        "y1": golfer.body.y1,
+        "z2": golfer.body.z2,
+    }
+    x = [values[n] for n in sm.shared.names]
+    for sd in sm.swings:
+        x += [golfer.timing[n] if n in golfer.timing else _own_default(sd, n) for n in sd.own]
+    return np.array(x, dtype=float)
+
+
+def _own_default(sd: Any, name: str) -> float:
+    return first_frame(sd, 0.19).get(name, 0.0)
+
+
+def _fit_vector(sm: SessionModel, fit: SessionFitResult) -> np.ndarray:
+    body: Body = fit.identified_body()
+    values = {**base_parameters(body), **{n: s["value"] for n, s in fit.strengths.items()}}
+    values |= {"y1": body.y1, "z2": body.z2}
+    x = [values[n] for n in sm.shared.names]
+    for sd, s in zip(sm.swings, fit.swings):
+        x += [s["own"][n]["value"] for n in sd.own]
+    return np.array(x, dtype=float)
+
+
+__all__: Sequence[str] = ("PlanResult", "candidates", "golfer_of_fit", "plan_session")
