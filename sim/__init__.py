@@ -17,15 +17,20 @@ import types
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from sim.bodies import Addition, Body, standard_body
+    from sim.clubs import CLUBS, Club
     from sim.fit import FitResult, fit
     from sim.jsonable import finite
-    from sim.models import MODELS, Model, ParameterError, get_model
+    from sim.models import MODELS, InputError, Model, ParameterError, get_model
     from sim.optimize import OptimizeResult, optimize
     from sim.presets import PRESETS, preset, standard_man
     from sim.progress import Cancelled, Progress
     from sim.recording import Recording, RecordingError
     from sim.release import phase1, printed_phase1, simulated_release
     from sim.scaling import scale
+    from sim.session import Session, SessionSwing, read_session
+    from sim.session_fit import SessionFitResult, fit_session
+    from sim.session_plan import PlanResult, plan_session
     from sim.simulate import BatchResult, SwingResult, simulate, simulate_batch
     from sim.studies import run_study
     from sim.synth import synthesize
@@ -33,10 +38,16 @@ if TYPE_CHECKING:
 
 #: Public name -> the module that defines it.
 _EXPORTS = {
+    "Addition": "sim.bodies",
+    "Body": "sim.bodies",
+    "standard_body": "sim.bodies",
+    "CLUBS": "sim.clubs",
+    "Club": "sim.clubs",
     "FitResult": "sim.fit",
     "fit": "sim.fit",
     "finite": "sim.jsonable",
     "MODELS": "sim.models",
+    "InputError": "sim.models",
     "Model": "sim.models",
     "ParameterError": "sim.models",
     "get_model": "sim.models",
@@ -53,6 +64,13 @@ _EXPORTS = {
     "printed_phase1": "sim.release",
     "simulated_release": "sim.release",
     "scale": "sim.scaling",
+    "Session": "sim.session",
+    "SessionSwing": "sim.session",
+    "read_session": "sim.session",
+    "SessionFitResult": "sim.session_fit",
+    "fit_session": "sim.session_fit",
+    "PlanResult": "sim.session_plan",
+    "plan_session": "sim.session_plan",
     "BatchResult": "sim.simulate",
     "SwingResult": "sim.simulate",
     "simulate": "sim.simulate",
@@ -63,30 +81,43 @@ _EXPORTS = {
 }
 
 __all__ = [
+    "CLUBS",
     "MODELS",
     "PRESETS",
+    "Addition",
     "BatchResult",
+    "Body",
     "Cancelled",
+    "Club",
     "FitResult",
+    "InputError",
     "Model",
     "OptimizeResult",
     "ParameterError",
+    "PlanResult",
     "Progress",
     "Recording",
     "RecordingError",
+    "Session",
+    "SessionFitResult",
+    "SessionSwing",
     "SwingResult",
     "finite",
     "fit",
+    "fit_session",
     "get_model",
     "optimize",
     "phase1",
+    "plan_session",
     "preset",
     "printed_phase1",
+    "read_session",
     "run_study",
     "scale",
     "simulate",
     "simulate_batch",
     "simulated_release",
+    "standard_body",
     "standard_man",
     "synthesize",
     "warm_up",

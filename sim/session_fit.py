@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,10 +26,11 @@ import numpy as np
 from scipy.optimize import least_squares
 from threadpoolctl import threadpool_limits
 
-from sim.bodies import BASE, SOURCES, Body, base_parameters
+from sim.bodies import BASE, SOURCES, Body, base_parameters, swing_parameters
+from sim.clubs import Club, number
 from sim.fit import POOR_FRACTION, RAMP_TIMES
-from sim.models import get_model
-from sim.presets import standard_man
+from sim.models import InputError, get_model
+from sim.presets import STANDARD_HEIGHT, STANDARD_MASS, standard_man
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.session import Session
 from sim.session_model import SessionModel, first_frame
@@ -49,6 +51,7 @@ DETERMINED = POOR_FRACTION
 #: Body values reported, and where each comes from.
 BODY_NAMES = ("I_s", "M_a", "I_a", "y1", "z2")
 FIXED_NAMES = ("z1", "M_h", "I_h")
+BODY_FORMAT = "downswing-body"
 #: Base parameters the fit holds to the tables (docs/session.md: σ ~10 % and ~15 % even from a
 #: dozen swings); the report gives the σ each would have if estimated.
 HELD = ("m_arm", "I_h")
@@ -80,22 +83,31 @@ class SessionFitResult:
         return Body(**values)
 
     def body_version(self, session: str | int | None = None) -> dict[str, Any]:
-        """What a service stores as the golfer's identified body (docs/session.md): the
-        values a single-swing fit or search starts from, their σ, what was fixed and why, the
-        base parameters the data determined, and the session it came from."""
+        """What a service stores as the golfer's identified body (docs/session.md): the values a
+        later single-swing fit or search starts from (:func:`identified_start`), their σ (given
+        the fixed values), what was fixed and where from, the base parameters the data
+        determined, and the session it came from."""
         values = self.identified_body().to_dict()
         values |= {n: s["value"] for n, s in self.strengths.items()}
-        sigma = {n: self.body[n]["sigma"] for n in BODY_NAMES}
+        sigma = {n: self.body[n]["sigma"] for n in self.body}
         sigma |= {n: s["sigma"] for n, s in self.strengths.items()}
         return {
-            "format": "downswing-body",
+            "format": BODY_FORMAT,
             "version": 1,
             "values": values,
             "sigma": sigma,
-            "fixed": {n: f["source"] for n, f in self.fixed.items()},
-            "base": {n: {"value": b["value"], "sigma": b["sigma"]} for n, b in self.base.items()},
+            "fixed": {n: dict(f) for n, f in self.fixed.items()},
+            "base": {
+                n: {"value": b["value"], "sigma": b["sigma"]}
+                for n, b in self.base.items()
+                if b["estimated"]
+            },
             "determined": list(self.determined),
+            "not_determined": list(self.not_determined),
             "session": session,
+            "swings": len(self.swings),
+            "rms_residual_mm": self.rms_residual_mm,
+            "noise_mm": self.noise_mm,
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -578,3 +590,27 @@ def _swing_report(
         "impact_speed": swing.impact_speed if swing.reached_ball else None,
         "impact_time": swing.impact_time if swing.reached_ball else None,
     }
+
+
+def identified_start(
+    version: Mapping[str, Any],
+    club: Club | None = None,
+    height_m: float = STANDARD_HEIGHT,
+    mass_kg: float = STANDARD_MASS,
+) -> dict[str, float]:
+    """Shoulder-arm-club parameters for a single-swing fit or search of a golfer whose body a
+    session identified: the standard man's timing (scaled to him) with the identified body and
+    strengths, and ``club`` (the paper's driver when None).  ``version`` is a
+    :meth:`SessionFitResult.body_version`; errors name the field."""
+    if not isinstance(version, Mapping) or version.get("format") != BODY_FORMAT:
+        raise InputError(f"not a {BODY_FORMAT!r} object", "format")
+    values = version.get("values")
+    if not isinstance(values, Mapping):
+        raise InputError("must be an object", "values")
+    body = Body.from_dict({k: values.get(k) for k in Body.__dataclass_fields__}, "values")
+    params = standard_man(height_m, mass_kg)
+    params |= {k: float(v) for k, v in swing_parameters("full", body, club).items()}
+    for n in ("tau_smx", "tau_amx", "tau_wmx"):
+        if n in values:
+            params[n] = number(values[n], f"values.{n}")
+    return params

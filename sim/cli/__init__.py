@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import typer
 
-from sim.cli import identify, improve, release, swings
+from sim.cli import identify, improve, release, session, swings
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -29,6 +29,7 @@ COMMANDS = (
 )
 for command in COMMANDS:
     app.command()(command)
+app.add_typer(session.app, name="session")
 
 
 def main() -> None:
