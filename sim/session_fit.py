@@ -360,18 +360,38 @@ def _fit_session(
 # --- uncertainties and the report --------------------------------------------------------------
 
 
+#: Eigenvalues of the scaled information below this fraction of the largest are directions the
+#: data do not see (an exact trade-off such as τ_smx against J_s in plain torso swings; finite
+#: differences leave them at ~1e-14 of the rest, real weak information sits far above).
+NULL_EIGENVALUE = 1e-10
+
+
 def covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.ndarray:
-    """s² (JᵀJ)⁻¹ (pseudo-inverse in scaled coordinates: an undetermined direction gets an
-    infinite variance rather than an invented one)."""
+    """s² (JᵀJ)⁻¹, in scaled coordinates; a parameter with any part along a direction the
+    data do not see gets an infinite variance rather than the pseudo-inverse's invented one."""
     Js = J * scale[None, :]
-    norms = np.linalg.norm(Js, axis=0)
-    live = norms > 1e-9 * max(norms.max(), 1e-300)
-    cov = np.full((J.shape[1], J.shape[1]), np.nan)
-    inv = np.linalg.pinv(Js[:, live].T @ Js[:, live], rcond=1e-13, hermitian=True)
-    cov[np.ix_(live, live)] = inv * s2 * np.outer(scale[live], scale[live])
-    for i in np.flatnonzero(~live):
-        cov[i, i] = np.inf
+    w, V = np.linalg.eigh(Js.T @ Js)
+    null = w <= NULL_EIGENVALUE * max(w.max(), 1e-300)
+    live = ~null
+    inv = (V[:, live] / w[live]) @ V[:, live].T
+    cov = inv * s2 * np.outer(scale, scale)
+    blind = (V[:, null] ** 2).sum(axis=1) > 1e-6
+    cov[blind, :] = np.nan
+    cov[:, blind] = np.nan
+    cov[blind, blind] = np.inf
     return cov
+
+
+def _propagate(G: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """Variances of G x (the delta method), infinite for a row that leans on a parameter the
+    data do not see."""
+    blind = ~np.isfinite(np.diag(cov))
+    ok = ~blind
+    out = np.full(G.shape[0], np.inf)
+    for i, g in enumerate(G):
+        if not np.any(g[blind] != 0.0):
+            out[i] = g[ok] @ cov[np.ix_(ok, ok)] @ g[ok]
+    return out
 
 
 def _sigma(v: float) -> float | None:
@@ -423,9 +443,8 @@ def _result(
                 k = sm.own_slice(i).start + j
                 own_sig[i][n] = _sigma(cov[k, k])
         G = _body_gradient(sm, x[:ns])
-        cb = G @ cov[:ns, :ns] @ G.T
-        for i, n in enumerate(BODY_NAMES):
-            body_sig[n] = _sigma(cb[i, i])
+        for n, v in zip(BODY_NAMES, _propagate(G, cov[:ns, :ns])):
+            body_sig[n] = _sigma(v)
         # The full swings alone: their rows and the columns they move.
         rows = _rows_of(sm, [i for i, sd in enumerate(sm.swings) if sd.swing.kind == "full"])
         if rows.size:
@@ -435,10 +454,8 @@ def _result(
             full[np.ix_(cols, cols)] = sub
             for i, n in enumerate(names):
                 sig_full[n] = _sigma(full[i, i])
-            if np.all(np.isfinite(full[:ns, :ns])):
-                cfull = G @ full[:ns, :ns] @ G.T
-                for i, n in enumerate(BODY_NAMES):
-                    sig_full[n] = _sigma(cfull[i, i])
+            for n, v in zip(BODY_NAMES, _propagate(G, full[:ns, :ns])):
+                sig_full[n] = _sigma(v)
         free = covariance(Jp, s2, probe.scale)
         pn = list(probe.shared.names)
         for n in [*names, *HELD]:
@@ -449,9 +466,8 @@ def _result(
                 else:
                     sig_free[n] = _sigma(free[k, k])
         Gp = _body_gradient(probe, xp[: len(pn)])
-        cf = Gp @ free[: len(pn), : len(pn)] @ Gp.T
-        for i, n in enumerate(BODY_NAMES):
-            sig_free[n] = _sigma(cf[i, i])
+        for n, v in zip(BODY_NAMES, _propagate(Gp, free[: len(pn), : len(pn)])):
+            sig_free[n] = _sigma(v)
 
     def entry(value: float, name: str, unit: str) -> dict[str, Any]:
         s = body_sig[name] if name in BODY_NAMES else sig[name]
