@@ -76,7 +76,11 @@ def main() -> None:
         }
     base = cases["python"]
     if args.json:
-        print(json.dumps({"seconds": cases, "ratio_to_python": {k: v / base for k, v in cases.items()}}))
+        print(
+            json.dumps(
+                {"seconds": cases, "ratio_to_python": {k: v / base for k, v in cases.items()}}
+            )
+        )
         return
     print(f"{'case':16s} {'median s':>9s} {'× python':>9s}")
     for name, seconds in cases.items():

@@ -39,9 +39,15 @@ from sim.trials import BudgetExpired, monotone
 
 #: Residual evaluations allowed the body-held stage, each joint run and each restart's short
 #: run of the swings' own parameters.
-OWN_NFEV = 40
+OWN_NFEV = 15
 JOINT_NFEV = 80
 SCOUT_NFEV = 15
+#: Relative tolerances (cost and step) of the warm-up with the body held and of the joint runs
+#: (1e-8 of a cost of a few thousand mm² moves the estimates by ~1e-4 σ), and the most rounds
+#: of restarts.
+LOOSE = 1e-5
+JOINT_TOL = 1e-8
+ROUNDS = 3
 #: Other τ_a1 minima tried per swing, and the cost drop (fraction of the swing's) that makes a
 #: restart win.
 RESTARTS = 2
@@ -130,12 +136,21 @@ class SessionFitResult:
 
 
 class _Run:
-    """Residual function over a subset of x (the rest held), remembering the best point seen."""
+    """Residual function over a subset of x (the rest held), remembering the best point seen.
+    ``swings``: the only swings whose parameters are free (their Jacobian rows alone are
+    computed), or None."""
 
-    def __init__(self, sm: SessionModel, x: np.ndarray, free: np.ndarray) -> None:
+    def __init__(
+        self,
+        sm: SessionModel,
+        x: np.ndarray,
+        free: np.ndarray,
+        swings: list[int] | None = None,
+    ) -> None:
         self.sm = sm
         self.x = x.copy()
         self.free = free
+        self.swings = swings
         self.best_x = x.copy()
         self.best_cost = math.inf
 
@@ -154,9 +169,10 @@ class _Run:
 
     def jac(self, u: np.ndarray) -> np.ndarray:
         shared = bool(self.free[0] < len(self.sm.shared.names))
-        return self.sm.jacobian(self.full(u), shared_columns=shared)[:, self.free]
+        J = self.sm.jacobian(self.full(u), shared_columns=shared, swings=self.swings)
+        return J[:, self.free]
 
-    def solve(self, max_nfev: int) -> tuple[np.ndarray, float]:
+    def solve(self, max_nfev: int, tol: float = 1e-10) -> tuple[np.ndarray, float]:
         sm, f = self.sm, self.free
         try:
             least_squares(
@@ -167,8 +183,8 @@ class _Run:
                 x_scale=sm.scale[f],
                 method="trf",
                 max_nfev=max_nfev,
-                xtol=1e-10,
-                ftol=1e-10,
+                xtol=tol,
+                ftol=tol,
             )
         except BudgetExpired:
             if not math.isfinite(self.best_cost):
@@ -265,7 +281,6 @@ def restart_tau_a1(
             if len(picks) == RESTARTS:
                 break
         starts[i] = picks
-    own_idx = np.arange(len(sm.shared.names), sm.n)
     best = x.copy()
     best_cost = current.copy()
     moved: list[int] = []
@@ -273,7 +288,11 @@ def restart_tau_a1(
         trial = {i: p[k] for i, p in starts.items() if len(p) > k}
         if not trial:
             break
-        xk, _ = _Run(sm, _with_tau_a1(sm, x, trial), own_idx).solve(SCOUT_NFEV)
+        own_idx = np.concatenate(
+            [np.arange(sm.own_slice(i).start, sm.own_slice(i).stop) for i in trial]
+        )
+        run = _Run(sm, _with_tau_a1(sm, x, trial), own_idx, list(trial))
+        xk, _ = run.solve(SCOUT_NFEV)
         ck = swing_costs(sm, xk)
         for i in trial:
             if ck[i] < (1.0 - RESCAN_GAIN) * best_cost[i]:
@@ -326,29 +345,22 @@ def _fit_session(
         # the same swing), so with the body held at the tables every swing can be matched
         # first; the body is then freed from there.
         sm.fraction, sm.message = 0.05, "strengths and every swing, body at the tables"
-        x, cost = _Run(sm, x, held_body).solve(OWN_NFEV)
+        x, cost = _Run(sm, x, held_body).solve(OWN_NFEV, LOOSE)
         stages.append({"stage": "body held", "cost": cost, "n_simulations": sm.n_simulations})
         tracker.report(0.2, "strengths fitted", cost)
-        sm.fraction, sm.message = 0.2, "restarts over each swing's arm-torque rate"
-        x, moved = restart_tau_a1(sm, x)
-        stages.append({"stage": "tau_a1 restarts", "swings_moved": moved})
-        for round_ in range(2):
-            sm.fraction = 0.3 + 0.3 * round_
-            sm.message = "body, strengths and every swing together"
-            x, cost = _Run(sm, x, every).solve(JOINT_NFEV)
-            stages.append({"stage": "joint", "cost": cost, "n_simulations": sm.n_simulations})
-            tracker.report(sm.fraction + 0.2, "joint fit done", cost)
-            sm.fraction, sm.message = (
-                sm.fraction + 0.2,
-                "restarts over each swing's arm-torque rate",
-            )
+        # Rounds of restarts over each swing's τ_a1 and a joint fit from there, until no swing
+        # moves.
+        for round_ in range(ROUNDS):
+            sm.fraction = 0.2 + 0.25 * round_
+            sm.message = "restarts over each swing's arm-torque rate"
             x, moved = restart_tau_a1(sm, x)
             stages.append({"stage": "tau_a1 restarts", "swings_moved": moved})
-            if not moved:
+            if round_ and not moved:
                 break
-        else:
-            x, cost = _Run(sm, x, every).solve(JOINT_NFEV)
+            sm.fraction, sm.message = sm.fraction + 0.05, "body, strengths and every swing"
+            x, cost = _Run(sm, x, every).solve(JOINT_NFEV, JOINT_TOL)
             stages.append({"stage": "joint", "cost": cost, "n_simulations": sm.n_simulations})
+            tracker.report(sm.fraction + 0.2, "joint fit", cost)
     except BudgetExpired:
         stopped = True
     sm.fraction, sm.message = 0.95, "uncertainties"

@@ -278,20 +278,25 @@ class SessionModel:
 
     def run(self, trials: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
         """Residuals (K_i, m_i) of every swing i for its trials (shared (K_i, n_shared), own
-        (K_i, n_own_i)): one integration for all."""
+        (K_i, n_own_i)): one integration for all.  A swing with no trials (K_i = 0) costs
+        nothing."""
         if self.budgeted and self.tracker.expired:
             raise BudgetExpired
         self.tracker.report(self.fraction, self.message)
-        built = [self.rows(i, s, o) for i, (s, o) in enumerate(trials)]
-        blocks = [b for b, _ in built]
+        built = [self.rows(i, s, o) if s.shape[0] else None for i, (s, o) in enumerate(trials)]
+        blocks = [b[0] for b in built if b is not None]
         rows = np.vstack(blocks)
         self.n_simulations += rows.shape[0]
         summary, impact_state, states = integrate_batch(rows, STEP, self.t, 0.0)
         out = []
         start = 0
-        for i, block in enumerate(blocks):
-            k = block.shape[0]
+        for i, made in enumerate(built):
             sd = self.swings[i]
+            if made is None:
+                out.append(np.zeros((0, self.sizes()[i])))
+                continue
+            block, bad = made
+            k = block.shape[0]
             model = get_model(sd.swing.model)
             st = states[start : start + k][:, sd.index]
             parts = [
@@ -303,7 +308,7 @@ class SessionModel:
                 miss = SHOULDER_WEIGHT * (impact_state[start : start + k, 0] - SHOULDER_IMPACT)
                 r = np.column_stack([r, miss])
             r = np.where(np.isfinite(r), r, MISSING_RESIDUAL)
-            r[built[i][1]] = MISSING_RESIDUAL
+            r[bad] = MISSING_RESIDUAL
             out.append(r)
             start += k
         return out
@@ -323,17 +328,27 @@ class SessionModel:
         return [sd.data_mm.size + sd.constraint for sd in self.swings]
 
     def jacobian(
-        self, x: np.ndarray, step: float = FD_STEP, shared_columns: bool = True
+        self,
+        x: np.ndarray,
+        step: float = FD_STEP,
+        shared_columns: bool = True,
+        swings: Sequence[int] | None = None,
     ) -> np.ndarray:
         """∂r/∂x by central differences (steps ``step`` × typical size, one-sided at a bound):
         every shared column perturbs all swings, every own column its swing, one batch.
-        Without ``shared_columns`` those columns are left zero (and cost nothing)."""
+        Without ``shared_columns`` those columns are left zero, and with ``swings`` only those
+        swings' rows are computed (the others' cost nothing and stay zero)."""
         shared, own = self.split(x)
         ns = shared.size if shared_columns else 0
+        which = range(len(own)) if swings is None else sorted(set(swings))
         h_sh = step * self.shared.scale
         trials = []
         spans = []
         for i, o in enumerate(own):
+            if i not in which:
+                trials.append((np.zeros((0, shared.size)), np.zeros((0, o.size))))
+                spans.append(np.zeros(0))
+                continue
             sp = self.own[i]
             h_o = step * sp.scale
             no = o.size
@@ -346,20 +361,22 @@ class SessionModel:
                 O[2 * (ns + j), j] = min(o[j] + h_o[j], sp.upper[j])
                 O[2 * (ns + j) + 1, j] = max(o[j] - h_o[j], sp.lower[j])
             trials.append((S, O))
-            dx = np.concatenate(
-                [S[0 : 2 * ns : 2].diagonal() - S[1 : 2 * ns : 2].diagonal()]
-                + ([O[2 * ns :: 2].diagonal() - O[2 * ns + 1 :: 2].diagonal()] if no else [])
+            spans.append(
+                np.concatenate(
+                    [S[0 : 2 * ns : 2].diagonal() - S[1 : 2 * ns : 2].diagonal()]
+                    + ([O[2 * ns :: 2].diagonal() - O[2 * ns + 1 :: 2].diagonal()] if no else [])
+                )
             )
-            spans.append(dx)
         blocks = self.run(trials)
         J = np.zeros((sum(self.sizes()), self.n))
         row = 0
         for i, (r, dx) in enumerate(zip(blocks, spans)):
-            m = r.shape[1]
-            d = (r[0::2] - r[1::2]) / dx[:, None]
-            if ns:
-                J[row : row + m, :ns] = d[:ns].T
-            J[row : row + m, self.own_slice(i)] = d[ns:].T
+            m = self.sizes()[i]
+            if dx.size:
+                d = (r[0::2] - r[1::2]) / dx[:, None]
+                if ns:
+                    J[row : row + m, :ns] = d[:ns].T
+                J[row : row + m, self.own_slice(i)] = d[ns:].T
             row += m
         return J
 
