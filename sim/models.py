@@ -569,7 +569,8 @@ def _build_torso(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     # Arms folded on the chest: the upper arms hang from the shoulder joints and the forearms
     # cross the chest at about the same distance from the spine, so the arms and hands are
     # carried at the shoulder joints' radius y1 about n0 (Dempster's segment data put the
-    # folded arms' radius of gyration within 5 % of y1 for the standard man, docs/session.md).
+    # folded arms' radius of gyration about the hub 3 % above y1 for the standard man,
+    # docs/session.md).
     # Left and right arm balance about the hub: no gravity moment, as for the shoulders.
     inertia = p["I_s"] + (p["M_a"] + p["M_h"]) * p["y1"] ** 2
     _body(rows, 0, 0.0, inertia, (0.0, 0.0), (p["y1"], 0.0))

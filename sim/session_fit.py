@@ -260,8 +260,8 @@ def swing_costs(sm: SessionModel, x: np.ndarray) -> np.ndarray:
 def restart_tau_a1(
     sm: SessionModel, x: np.ndarray, best_only: bool = False
 ) -> tuple[np.ndarray, list[int]]:
-    """The global check on each swing's τ_a1, whose cost has several minima (NOTES.md's arm
-    ramps of ~8, 40 and 70 ms): scan it, then from each swing's best other minima refit that
+    """The global check on each swing's τ_a1, whose cost has several minima (arm ramps of
+    about 8, 40 and 70 ms): scan it, then from each swing's best other minima refit that
     swing's own parameters (the body held; all swings at once, being independent given it)
     and keep, swing by swing, whichever start ends lowest.  ``best_only`` just takes each
     swing's best scan point (the first start, before anything is fitted)."""
