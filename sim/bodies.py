@@ -356,7 +356,9 @@ def swing_parameters(
     # below the wrist are positive distances here (z_g's sense).
     m, inertia, c = _fold(b["M_h"], b["I_h"], 0.0, club.m_grip, club.I_grip, club.d_grip)
     # Shaft-and-head body, positions as distances below the wrist.
-    m_s, i_s, c_s = club.M_s, club.I_c, -club.z4
+    m_s: ArrayLike = club.M_s
+    i_s: ArrayLike = club.I_c
+    c_s: ArrayLike = -club.z4
     for i, a in enumerate(additions):
         if a.body == "grip":
             if a.at_m > -club.z3:

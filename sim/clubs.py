@@ -253,10 +253,10 @@ def parse_club(value: Any, where: str = "club") -> Club | None:
     out = Club(**values)
     out.check(where)
     if "frequency_hz" in value:
-        f = number(value["frequency_hz"], f"{where}.frequency_hz")
-        if not 1.0 <= f <= 20.0:
-            raise InputError(f"{f!r} Hz is outside 1–20 Hz", f"{where}.frequency_hz")
-        out = with_frequency(out, f)
+        hz = number(value["frequency_hz"], f"{where}.frequency_hz")
+        if not 1.0 <= hz <= 20.0:
+            raise InputError(f"{hz!r} Hz is outside 1–20 Hz", f"{where}.frequency_hz")
+        out = with_frequency(out, hz)
     return out
 
 

@@ -200,10 +200,8 @@ class Residuals:
         self.target = shoulder_impact
         self.weight = shoulder_weight
         if self.positional:
-            parts = [recording.wrist, recording.club]
-            if recording.shoulder is not None:
-                parts.append(recording.shoulder)
-            self.data = 1e3 * np.concatenate([p.ravel() for p in parts])
+            parts = [getattr(recording, m) for m in ("wrist", "club", "shoulder")]
+            self.data = 1e3 * np.concatenate([p.ravel() for p in parts if p is not None])
         else:
             arm, club = recording.arm_club_angles()
             self.data = 1e3 * np.concatenate([arm, club])
@@ -330,6 +328,8 @@ def first_frame_geometry(
 ) -> dict[str, float]:
     """Starting angles (and, for shoulder-arm-club, arm and club lengths z2, z5) measured from
     the recording's first frame, the swing being at rest there."""
+    recording.require(FULL_SWING, "a fit")
+    assert recording.wrist is not None and recording.club is not None  # narrowed by require
     wrist, club = recording.wrist[0], recording.club[0]
     if "shoulders" not in model.bodies:
         arm, clubangle = recording.arm_club_angles()

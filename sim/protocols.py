@@ -212,7 +212,8 @@ def preset_golfer(name: str = "gmh", overrides: Mapping[str, float] | None = Non
         "I_h": p["I_g"] - PAPER_DRIVER.I_grip,
     }
     strengths = {n: p[n] for n in ("tau_smx", "tau_amx", "tau_wmx")}
-    timing = {n: p.get(n, get_model(model).parameters[n].default) for n in TIMING}
+    defaults = get_model(model).parameters
+    timing = {n: float(p.get(n, defaults[n].default or 0.0)) for n in TIMING}
     for k, v in (overrides or {}).items():
         if k in std:
             std[k] = v

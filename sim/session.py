@@ -261,6 +261,7 @@ def _swing(
     club_in = entry.get("club")
     if kind != "full" and club_in is not None:
         raise InputError(f"a {kind} swing has no club", f"{where}.club")
+    club: Club | None
     if isinstance(club_in, str) and club_in in clubs:
         club = clubs[club_in]
     else:

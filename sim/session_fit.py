@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
-from threadpoolctl import threadpool_limits
+from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from sim.bodies import BASE, SOURCES, Body, base_parameters, swing_parameters
 from sim.clubs import Club, number
@@ -33,7 +33,7 @@ from sim.models import InputError, get_model
 from sim.presets import STANDARD_HEIGHT, STANDARD_MASS, standard_man
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.session import Session
-from sim.session_model import SessionModel, first_frame
+from sim.session_model import SessionModel
 from sim.simulate import simulate
 from sim.trials import BudgetExpired, monotone
 
@@ -193,28 +193,10 @@ class _Run:
 
 
 def start_vector(sm: SessionModel) -> np.ndarray:
-    """A neutral first guess: the tables' body, the standard man's strengths scaled to the
-    golfer, the geometry measured by the markers, each swing's starting angles from its first
-    frame (its τ_a1 and t_w from the standard man, τ_a1 then scanned)."""
-    session = sm.session
-    table = base_parameters(sm.table)
-    man = standard_man(session.height_m, session.mass_kg)
-    shoulders = [s.recording.shoulder for s in session.swings if s.recording.shoulder is not None]
-    arms = [
-        s.recording.wrist - s.recording.shoulder
-        for s in session.swings
-        if s.recording.wrist is not None and s.recording.shoulder is not None
-    ]
-    measured = {
-        "y1": float(np.median(np.hypot(*np.vstack(shoulders).T))) if shoulders else sm.table.y1,
-        "z2": -float(np.median(np.hypot(*np.vstack(arms).T))) if arms else sm.table.z2,
-    }
-    shared = {**table, **man, **measured}
-    x = [shared[n] for n in sm.shared.names]
-    for sd in sm.swings:
-        frame = first_frame(sd, measured["y1"])
-        x += [frame.get(n, man.get(n, 0.0)) for n in sd.own]
-    return np.clip(np.array(x, dtype=float), sm.lower, sm.upper)
+    """A neutral first guess (:meth:`SessionModel.typical`): the tables' body, the standard
+    man's strengths scaled to the golfer, the geometry the markers measure, each swing's
+    starting angles from its first frame (its τ_a1, scanned next, and t_w the standard man's)."""
+    return sm.typical()
 
 
 def scan_tau_a1(sm: SessionModel, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -391,7 +373,8 @@ def covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.ndarray:
     cov[blind, :] = np.nan
     cov[:, blind] = np.nan
     cov[blind, blind] = np.inf
-    return cov
+    out: np.ndarray = cov
+    return out
 
 
 def _propagate(G: np.ndarray, cov: np.ndarray) -> np.ndarray:
@@ -424,7 +407,7 @@ def _result(
     body = {k: float(v) for k, v in sm.body(shared).items()}
     base_now = base_parameters(Body(**body))
     J = Jp = None
-    probe = SessionModel(sm.session, base=BASE, late=any("t_a" in d.own for d in sm.swings))
+    probe = SessionModel(sm.session, base=tuple(BASE), late=any("t_a" in d.own for d in sm.swings))
     xp = _embed(probe, sm, x)
     if not stopped:
         try:

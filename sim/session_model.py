@@ -195,15 +195,33 @@ class SessionModel:
     # -- the parameter vector --------------------------------------------------------------
 
     def typical(self) -> np.ndarray:
-        """A vector of physical values (the tables' body, the standard man's strengths, each
-        swing's first frame): where held parameters are read from."""
-        man = standard_man(self.session.height_m, self.session.mass_kg)
-        values = {**self.table_base, **man}
+        """A vector of physical values: the tables' body, the standard man's strengths (scaled
+        to the golfer), the geometry the markers measure (the median shoulder radius and
+        shoulder-to-wrist distance), each swing's starting angles from its first frame; where
+        held parameters are read from, and the fit's start."""
+        session = self.session
+        man = standard_man(session.height_m, session.mass_kg)
+        shoulders = [
+            s.recording.shoulder for s in session.swings if s.recording.shoulder is not None
+        ]
+        arms = [
+            s.recording.wrist - s.recording.shoulder
+            for s in session.swings
+            if s.recording.wrist is not None and s.recording.shoulder is not None
+        ]
+        measured = {
+            "y1": float(np.median(np.hypot(*np.vstack(shoulders).T)))
+            if shoulders
+            else self.table.y1,
+            "z2": -float(np.median(np.hypot(*np.vstack(arms).T))) if arms else self.table.z2,
+        }
+        values = {**self.table_base, **man, **measured}
         x = [values[n] for n in self.shared.names]
         for sd in self.swings:
-            frame = first_frame(sd, self.table.y1)
+            frame = first_frame(sd, measured["y1"])
             x += [frame.get(n, man.get(n, 0.0)) for n in sd.own]
-        return np.clip(np.array(x, dtype=float), self.lower, self.upper)
+        out: np.ndarray = np.clip(np.array(x, dtype=float), self.lower, self.upper)
+        return out
 
     def own_slice(self, i: int) -> slice:
         return slice(int(self.offsets[i]), int(self.offsets[i + 1]))

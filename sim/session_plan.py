@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from sim.bodies import Addition, Body, base_parameters
 from sim.clubs import CLUBS, PAPER_DRIVER
@@ -92,7 +92,7 @@ class PlanResult:
     current: dict[str, float | None]
     ranking: list[dict[str, Any]]
     protocol: list[dict[str, Any]]
-    protocol_sigma: dict[str, float | None]
+    protocol_sigma: dict[str, float]
     meets_targets: bool
     targets: dict[str, float]
     n_simulations: int
@@ -253,7 +253,7 @@ def _plan(
             total[np.ix_(index, index)] += F
     current = info.sigma(total)
     tracker.report(0.8, "ranking")
-    ranking = []
+    ranking: list[dict[str, Any]] = []
     for spec, F in zip(cands, info.per_swing):
         sig = info.sigma(total + F)
         worst = max(current, key=lambda k: current[k] / TARGETS[k])
@@ -267,7 +267,9 @@ def _plan(
                 "largest_sigma_after": sig[worst],
             }
         )
-    order = sorted(range(len(cands)), key=lambda i: ranking[i]["criterion"])
+    order = sorted(
+        range(len(cands)), key=lambda i: _criterion(info.sigma(total + info.per_swing[i]))
+    )
     ranking = [ranking[i] for i in order]
     chosen = _greedy(info, total)
     protocol_sigma = info.sigma(
