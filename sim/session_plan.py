@@ -29,6 +29,7 @@ from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from sim.bodies import Addition, Body, base_parameters
 from sim.clubs import CLUBS, PAPER_DRIVER
+from sim.models import InputError, ParameterError
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.protocols import (
     BALL,
@@ -40,6 +41,7 @@ from sim.protocols import (
     preset_golfer,
     synthesize_session,
 )
+from sim.recording import RecordingError
 from sim.session import Session
 from sim.session_fit import SessionFitResult
 from sim.session_model import SessionModel, first_frame
@@ -231,8 +233,10 @@ def _plan(
     t0 = time.monotonic()
     tracker = Tracker(monotone(progress), cancel, None)
     noise = noise_mm if noise_mm is not None else (fit.noise_mm if fit is not None else 3.0)
-    cands = candidates(club)
     tracker.report(0.0, "simulating the candidate swings")
+    # A candidate this golfer cannot record (a swing shorter than a recording may be, or one
+    # that never reaches its end) is left out of the ranking.
+    cands = tuple(c for c in candidates(club) if _recordable(golfer, c))
     pool, _ = synthesize_session(golfer, cands, noise_mm=0.0, vary=False)
     pool_model = SessionModel(pool, tracker=tracker)
     xc = _truth_vector(pool_model, golfer)
@@ -242,7 +246,7 @@ def _plan(
     n_sim = pool_model.n_simulations
     if session is not None:
         if fit is None:
-            raise ValueError("a session's plan needs its fit (sim.fit_session)")
+            raise InputError("a session's plan needs its fit (sim.fit_session)", "fit")
         sm = SessionModel(session, tracker=tracker)
         xs = _fit_vector(sm, fit)
         tracker.report(0.5, "the session's information")
@@ -316,6 +320,14 @@ def _greedy(info: _Information, total: np.ndarray) -> list[int]:
         if _meets(info.sigma(Fr)):
             chosen = rest
     return sorted(chosen, key=lambda i: i)
+
+
+def _recordable(golfer: Golfer, spec: SwingSpec) -> bool:
+    try:
+        synthesize_session(golfer, [spec], noise_mm=0.0, vary=False)
+    except (RecordingError, ParameterError):
+        return False
+    return True
 
 
 def _truth_vector(sm: SessionModel, golfer: Golfer) -> np.ndarray:

@@ -327,3 +327,30 @@ def test_body_values_round_trip() -> None:
     with pytest.raises(InputError) as info:
         identified_start({"format": "downswing-body", "values": {"I_s": 0.5}})
     assert info.value.field == "values.y1"
+
+
+def test_unknown_club_and_unrecorded_shoulders(small_session) -> None:
+    """A full swing whose club is not known gets its face distance z5 fitted (the paper's
+    driver assumed otherwise); one without shoulder markers holds the 90° turn at the top and
+    carries the paper's shoulder-angle term, as sim.fit does."""
+    from sim.session import SessionSwing
+    from sim.synth import synthesize
+
+    golfer = preset_golfer("gmh")
+    model, params = golfer_swing_parameters(
+        golfer, SwingSpec("full", (), "paper-driver"), golfer.timing
+    )
+    bare = synthesize(model, params, noise_mm=NOISE_MM, seed=8)  # no shoulder marker
+    swings = (*small_session.swings[:2], SessionSwing("full", bare, (), None, "unknown club"))
+    result = fit_session(Session(swings))
+    full = result.swings[2]
+    assert "theta_s0" not in full["own"] and "z5" in full["own"]
+    z5 = full["own"]["z5"]
+    assert abs(z5["value"] - PAPER_DRIVER.z5) < max(3 * z5["sigma"], 0.005)
+    assert result.rms_residual_mm < 1.2 * NOISE_MM
+
+
+def test_late_slopes_free(small_session) -> None:
+    result = fit_session(small_session, late=True)
+    assert {"tau_a2", "t_a", "tau_s2", "t_s"} <= set(result.swings[2]["own"])
+    assert not result.stopped_early and result.rms_residual_mm < 1.2 * NOISE_MM
