@@ -474,18 +474,9 @@ SAC_PARAMS: dict[str, Param] = {
 }
 
 
-def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
-    # The shoulder body turns about the fixed hub: only its inertia about n0 matters, so it has
-    # no mass of its own and no gravity load.
-    _body(rows, 0, 0.0, p["I_s"], (0.0, 0.0), (p["y1"], 0.0))
-    _body(rows, 1, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, p["z2"]))
-    _body(rows, 2, p["M_g"], p["I_g"], (0.0, -p["z_g"]), (0.0, p["z3"]))
-    follows = p["z5"] + p["d_face"]
-    z4 = np.where(p["head_follows_face"] > 0.5, follows, p["z4"]) if "z4" in p else follows
-    _body(rows, 3, p["M_s"], p["I_c"], (0.0, z4 - p["z3"]), (0.0, 0.0))
-    _face(rows, (0.0, p["z5"] - p["z3"]))
-    # Shoulder: full torque after a tanh(λt) build-up, then the signed slope τ_s2 after t_s,
-    # held within ±τ_smx (NOTES.md reading of the asterisks).
+def _shoulder_torque(rows: np.ndarray, p: dict[str, np.ndarray]) -> None:
+    """Section 3's shoulder torque on joint 0: full τ_smx after a tanh(λt) build-up, then the
+    signed slope τ_s2 after t_s, held within ±τ_smx (the reading of the paper's asterisks)."""
     _joint(
         rows,
         0,
@@ -496,6 +487,11 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
         t2=p["t_s"],
         cap=p["tau_smx"],
     )
+
+
+def _arm_torque(rows: np.ndarray, p: dict[str, np.ndarray]) -> None:
+    """Section 3's arm torque on joint 1 (the shoulder joint), reacted on the shoulders: a ramp
+    at τ_a1 up to τ_amx, the signed slope τ_a2 after t_a; with the arm stop."""
     _joint(
         rows,
         1,
@@ -507,6 +503,20 @@ def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
         t2=p["t_a"],
         cap=p["tau_amx"],
     )
+
+
+def _build_sac(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    # The shoulder body turns about the fixed hub: only its inertia about n0 matters, so it has
+    # no mass of its own and no gravity load.
+    _body(rows, 0, 0.0, p["I_s"], (0.0, 0.0), (p["y1"], 0.0))
+    _body(rows, 1, p["M_a"], p["I_a"], (0.0, -p["z1"]), (0.0, p["z2"]))
+    _body(rows, 2, p["M_g"], p["I_g"], (0.0, -p["z_g"]), (0.0, p["z3"]))
+    follows = p["z5"] + p["d_face"]
+    z4 = np.where(p["head_follows_face"] > 0.5, follows, p["z4"]) if "z4" in p else follows
+    _body(rows, 3, p["M_s"], p["I_c"], (0.0, z4 - p["z3"]), (0.0, 0.0))
+    _face(rows, (0.0, p["z5"] - p["z3"]))
+    _shoulder_torque(rows, p)
+    _arm_torque(rows, p)
     _joint(
         rows,
         2,
@@ -578,16 +588,7 @@ def _build_torso(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     # crosses y = 0 rising there, and its speed at that instant is the shoulder joint's.
     _face(rows, (0.0, -p["y1"]))
     rows[:, G_YBALL] = 0.0
-    _joint(
-        rows,
-        0,
-        A=p["tau_smx"],
-        lam=p["lam"],
-        t_sw=0.0,
-        s=p["tau_s2"],
-        t2=p["t_s"],
-        cap=p["tau_smx"],
-    )
+    _shoulder_torque(rows, p)
     rows[:, G_Q0] = p["theta_s0"]
 
 
@@ -640,27 +641,8 @@ def _build_torso_arms(p: dict[str, np.ndarray], rows: np.ndarray) -> None:
     _body(rows, 1, m, inertia, (0.0, -c), (0.0, p["z2"]))
     # The swing ends as the hands reach the ball line.
     _face(rows, (0.0, p["z2"]))
-    _joint(
-        rows,
-        0,
-        A=p["tau_smx"],
-        lam=p["lam"],
-        t_sw=0.0,
-        s=p["tau_s2"],
-        t2=p["t_s"],
-        cap=p["tau_smx"],
-    )
-    _joint(
-        rows,
-        1,
-        q_lim=p["theta_armlim"],
-        C_stop=p["C_sa"],
-        D_stop=p["D_sa"],
-        c1=p["tau_a1"],
-        s=p["tau_a2"],
-        t2=p["t_a"],
-        cap=p["tau_amx"],
-    )
+    _shoulder_torque(rows, p)
+    _arm_torque(rows, p)
     rows[:, G_Q0] = p["theta_s0"]
     rows[:, G_Q0 + 1] = p["theta_arm0"]
 
