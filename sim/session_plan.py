@@ -27,9 +27,10 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
-from sim.bodies import Addition, Body, base_parameters
+from sim.bodies import Addition, Body, base_parameters, body_from_base
 from sim.clubs import CLUBS, PAPER_DRIVER
 from sim.models import InputError, ParameterError
+from sim.presets import standard_man
 from sim.progress import CancelCheck, ProgressCallback, Tracker
 from sim.protocols import (
     BALL,
@@ -118,30 +119,38 @@ class PlanResult:
         }
 
 
+def swing_information(sm: SessionModel, x: np.ndarray, noise_mm: float) -> list[np.ndarray]:
+    """Each swing's information about the shared parameters at x, its own parameters
+    eliminated: (J_sᵀJ_s − J_sᵀJ_o (J_oᵀJ_o)⁻¹ J_oᵀJ_s) / σ²."""
+    ns = len(sm.shared.names)
+    J = sm.jacobian(x)
+    starts = np.concatenate([[0], np.cumsum(sm.sizes())])
+    out = []
+    for i in range(len(sm.swings)):
+        rows = slice(int(starts[i]), int(starts[i + 1]))
+        Js = J[rows, :ns]
+        Jo = J[rows, sm.own_slice(i)]
+        F = Js.T @ Js
+        if Jo.shape[1]:
+            A = Jo.T @ Jo
+            B = Jo.T @ Js
+            F = F - B.T @ np.linalg.pinv(A, hermitian=True) @ B
+        out.append(F / noise_mm**2)
+    return out
+
+
 class _Information:
-    """Shared-parameter information of swings, and the targets' relative σ from a total."""
+    """The candidates' information, and the targets' relative σ from a total (the candidates'
+    model carries every shared parameter: all kinds of swing are among them)."""
 
     def __init__(self, sm: SessionModel, x: np.ndarray, noise_mm: float) -> None:
         self.sm = sm
-        self.x = x
         ns = len(sm.shared.names)
         self.ns = ns
-        J = sm.jacobian(x)
-        starts = np.concatenate([[0], np.cumsum(sm.sizes())])
-        self.per_swing = []
-        for i in range(len(sm.swings)):
-            rows = slice(int(starts[i]), int(starts[i + 1]))
-            Js = J[rows, :ns]
-            Jo = J[rows, sm.own_slice(i)]
-            F = Js.T @ Js
-            if Jo.shape[1]:
-                A = Jo.T @ Jo
-                B = Jo.T @ Js
-                F = F - B.T @ np.linalg.pinv(A, hermitian=True) @ B
-            self.per_swing.append(F / noise_mm**2)
+        self.per_swing = swing_information(sm, x, noise_mm)
         values = x[:ns]
         self.prior = np.diag(1.0 / (PRIOR * np.maximum(np.abs(values), sm.shared.scale)) ** 2)
-        self.values = {**_targets(sm, values)}
+        self.values = _targets(sm, values)
         self.G = _target_gradient(sm, values)
 
     def sigma(self, F: np.ndarray) -> dict[str, float]:
@@ -184,18 +193,31 @@ def _meets(sigma: dict[str, float]) -> bool:
 
 
 def golfer_of_fit(fit: SessionFitResult, session: Session) -> Golfer:
-    """The golfer a fit identified, with the mean timing of his swings of each kind."""
+    """The golfer a fit identified, with the mean timing of his swings: where a plan after the
+    session linearises.  What the session did not determine (its σ without the tables above
+    5 %) is taken from the tables and the standard man instead — two plain elementary swings,
+    say, see τ_smx / J_s but not the scale, and a fit's value along that direction is noise."""
     timing: dict[str, list[float]] = {}
     for s in fit.swings:
         for n, v in s["own"].items():
             timing.setdefault(n, []).append(v["value"])
     mean = {n: float(np.mean(v)) for n, v in timing.items()}
-    base = preset_golfer("gmh").timing
-    strengths = {n: s["value"] for n, s in fit.strengths.items()}
+    table = session.table_body()
+    man = standard_man(session.height_m, session.mass_kg)
+    identified = fit.identified_body()
+    base = base_parameters(table)
+    for name, d in fit.base.items():
+        if d["estimated"] and d["determined"]:
+            base[name] = d["value"]
+    body = body_from_base(
+        base, identified.y1, identified.z2, {"z1": table.z1, "M_h": table.M_h, "I_h": table.I_h}
+    )
+    strengths = {n: man[n] for n in ("tau_smx", "tau_amx", "tau_wmx")}
+    strengths |= {n: s["value"] for n, s in fit.strengths.items() if s["determined"]}
     return Golfer(
-        fit.identified_body(),
-        {"tau_smx": 200.0, "tau_amx": 180.0, "tau_wmx": 30.0, **strengths},
-        {**base, **mean},
+        body,
+        strengths,
+        {**preset_golfer("gmh").timing, **mean},
         session.height_m,
         session.mass_kg,
     )
@@ -250,10 +272,9 @@ def _plan(
         sm = SessionModel(session, tracker=tracker)
         xs = _fit_vector(sm, fit)
         tracker.report(0.5, "the session's information")
-        own = _Information(sm, xs, noise)
         n_sim += sm.n_simulations
         index = [pool_model.shared.names.index(n) for n in sm.shared.names]
-        for F in own.per_swing:
+        for F in swing_information(sm, xs, noise):
             total[np.ix_(index, index)] += F
     current = info.sigma(total)
     tracker.report(0.8, "ranking")
