@@ -265,17 +265,18 @@ def _plan(
     tracker.report(0.3, "their information")
     info = _Information(pool_model, xc, noise)
     total = np.zeros((info.ns, info.ns))
-    n_sim = pool_model.n_simulations
+    # Each candidate was synthesised twice (recordable? then into the pool), two runs each.
+    n_sim = pool_model.n_simulations + 4 * len(candidates(club))
     if session is not None:
         if fit is None:
             raise InputError("a session's plan needs its fit (sim.fit_session)", "fit")
         sm = SessionModel(session, tracker=tracker)
         xs = _fit_vector(sm, fit)
         tracker.report(0.5, "the session's information")
-        n_sim += sm.n_simulations
         index = [pool_model.shared.names.index(n) for n in sm.shared.names]
         for F in swing_information(sm, xs, noise):
             total[np.ix_(index, index)] += F
+        n_sim += sm.n_simulations
     current = info.sigma(total)
     tracker.report(0.8, "ranking")
     ranking: list[dict[str, Any]] = []
