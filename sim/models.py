@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -129,7 +130,7 @@ class Model:
     bodies: tuple[str, ...]
     joints: tuple[str, ...]
     parameters: dict[str, Param]
-    build: Callable[[dict[str, np.ndarray], np.ndarray], None]
+    build: Callable[[dict[str, Any], np.ndarray], None]
     limits: dict[str, str] = field(default_factory=dict)
     release_joint: int = 1
     markers: dict[str, int] = field(default_factory=dict)
