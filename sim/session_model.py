@@ -116,6 +116,7 @@ class SwingData:
     own: tuple[str, ...]
     markers: tuple[str, ...]
     data_mm: np.ndarray
+    seen: np.ndarray
     index: np.ndarray
     t_end: float
     constraint: bool
@@ -164,12 +165,15 @@ class SessionModel:
                 and MARKER_POINT[m] in get_model(s.model).markers
             )
             data = 1e3 * np.concatenate([getattr(s.recording, m).ravel() for m in recorded])
+            # A gap (a marker not seen in a sample) has no residual.
+            seen = np.isfinite(data)
             self.swings.append(
                 SwingData(
                     swing=s,
                     own=own,
                     markers=recorded,
-                    data_mm=data,
+                    data_mm=data[seen],
+                    seen=seen,
                     index=np.searchsorted(self.t, t),
                     t_end=float(t[-1]),
                     constraint=s.kind == "full" and not shoulder,
@@ -321,7 +325,7 @@ class SessionModel:
                 marker_points(model, block, st, MARKER_POINT[m])[0].reshape(k, -1)
                 for m in sd.markers
             ]
-            r = 1e3 * np.concatenate(parts, axis=1) - sd.data_mm
+            r = 1e3 * np.concatenate(parts, axis=1)[:, sd.seen] - sd.data_mm
             if sd.constraint:
                 miss = SHOULDER_WEIGHT * (impact_state[start : start + k, 0] - SHOULDER_IMPACT)
                 r = np.column_stack([r, miss])
@@ -404,23 +408,25 @@ def _default_strength(name: str) -> float:
 
 
 def first_frame(sd: SwingData, y1: float) -> dict[str, float]:
-    """A swing's starting angles measured from its first frame (the swing at rest there)."""
+    """A swing's starting angles measured from its first frame without gaps (the swing at rest
+    there)."""
     rec = sd.swing.recording
+    first = int(np.flatnonzero(~rec.dropped)[0])
     out: dict[str, float] = {}
     th_s = -math.pi / 2
     if rec.shoulder is not None:
-        sy, sz = rec.shoulder[0]
+        sy, sz = rec.shoulder[first]
         th_s = math.atan2(sz, sy)
         out["theta_s0"] = th_s
-        shoulder = rec.shoulder[0]
+        shoulder = rec.shoulder[first]
     else:
         shoulder = y1 * np.array([math.cos(th_s), math.sin(th_s)])
     if rec.wrist is not None:
-        arm = rec.wrist[0] - shoulder
+        arm = rec.wrist[first] - shoulder
         th_a = math.atan2(arm[0], -arm[1])
         out["theta_arm0"] = _wrap(th_a - th_s)
         if rec.club is not None:
-            club = rec.club[0] - rec.wrist[0]
+            club = rec.club[first] - rec.wrist[first]
             out["theta_grip0"] = _wrap(math.atan2(club[0], -club[1]) - th_a)
             out["z5"] = -float(np.hypot(*club))
     return out
