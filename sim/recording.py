@@ -335,7 +335,8 @@ class Recording:
         col = {name: values[:, header.index(name)] for name in columns}
         _check_finite(np.where(empty, 0.0, values), tuple(header))
         _check_empty_cells(empty, header)
-        return cls(t=col["t"], **_pairs(col))
+        pairs = _pairs(col)
+        return cls(t=col["t"], wrist=pairs["wrist"], club=pairs["club"], shoulder=pairs["shoulder"])
 
     def to_csv(self) -> str:
         """CSV with shortest round-trip (repr) floats: reading it back is exact."""
