@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,7 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
-from sim.bodies import BASE, SOURCES, Body, base_parameters, swing_parameters
+from sim.bodies import BASE, SOURCES, Addition, Body, base_parameters, swing_parameters
 from sim.clubs import Club, number
 from sim.fit import POOR_FRACTION, RAMP_TIMES
 from sim.models import InputError, get_model
@@ -608,11 +608,13 @@ def identified_start(
     club: Club | None = None,
     height_m: float = STANDARD_HEIGHT,
     mass_kg: float = STANDARD_MASS,
+    additions: Sequence[Addition] = (),
 ) -> dict[str, float]:
-    """Shoulder-arm-club parameters for a single-swing fit or search of a golfer whose body a
-    session identified: the standard man's timing (scaled to him) with the identified body and
-    strengths, and ``club`` (the paper's driver when None).  ``version`` is a
-    :meth:`SessionFitResult.body_version`; errors name the field."""
+    """Shoulder-arm-club parameters for a single-swing fit (``sim.fit(start=…)``) or search of
+    a golfer whose body a session identified: the standard man's timing (scaled to him) with
+    the identified body and strengths, ``club`` (the paper's driver when None) and the swing's
+    known ``additions`` folded in.  ``version`` is a :meth:`SessionFitResult.body_version`;
+    errors name the field."""
     if not isinstance(version, Mapping) or version.get("format") != BODY_FORMAT:
         raise InputError(f"not a {BODY_FORMAT!r} object", "format")
     values = version.get("values")
@@ -620,7 +622,7 @@ def identified_start(
         raise InputError("must be an object", "values")
     body = Body.from_dict({k: values.get(k) for k in Body.__dataclass_fields__}, "values")
     params = standard_man(height_m, mass_kg)
-    params |= {k: float(v) for k, v in swing_parameters("full", body, club).items()}
+    params |= {k: float(v) for k, v in swing_parameters("full", body, club, additions).items()}
     for n in ("tau_smx", "tau_amx", "tau_wmx"):
         if n in values:
             params[n] = number(values[n], f"values.{n}")

@@ -142,6 +142,10 @@ def test_near_optimal_speed_with_the_identified_body(not_standard) -> None:
     for k in ("I_s", "M_a", "I_a", "tau_smx", "tau_amx", "tau_wmx"):
         expected = result.body[k] if k in result.body else result.strengths[k]
         assert start[k] == pytest.approx(expected["value"], rel=1e-12), k
+    loaded = identified_start(
+        result.body_version("test"), PAPER_DRIVER, additions=[Addition("grip", 1.0, 0.0)]
+    )
+    assert loaded["M_g"] == pytest.approx(start["M_g"] + 1.0)
 
 
 def test_session_with_hands_the_tables_do_not_hold(heavy_hands) -> None:
