@@ -194,10 +194,8 @@ class Residuals:
         self.target = shoulder_impact
         self.weight = shoulder_weight
         if self.positional:
-            parts = list(recording.full_swing("a fit"))
-            if recording.shoulder is not None:
-                parts.append(recording.shoulder)
-            self.data = 1e3 * np.concatenate([p.ravel() for p in parts])
+            parts = [getattr(recording, m) for m in ("wrist", "club", "shoulder")]
+            self.data = 1e3 * np.concatenate([p.ravel() for p in parts if p is not None])
         else:
             arm, club = recording.arm_club_angles()
             self.data = 1e3 * np.concatenate([arm, club])

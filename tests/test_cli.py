@@ -172,9 +172,12 @@ def test_unknown_parameter_gets_a_suggestion_not_the_whole_list() -> None:
     assert result.exit_code == 2
     (line,) = result.stderr.strip().splitlines()
     assert "unknown parameter 'tau_amx2'" in line and "did you mean tau_amx" in line
-    assert "theta_griplim" not in line  # the 42 names are not listed
+    assert "theta_griplim" not in line  # the model's 40-odd names are not listed
+    from sim.models import get_model
+
     listed = run_json("parameters", "shoulder-arm-club")["parameters"]
-    assert len(listed) == 42 and listed["tau_amx"]["unit"] == "N m"
+    assert listed.keys() == get_model("shoulder-arm-club").parameters.keys()
+    assert listed["tau_amx"]["unit"] == "N m"
 
 
 def test_parameters_of_a_preset_show_its_values() -> None:

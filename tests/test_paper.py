@@ -129,11 +129,12 @@ def test_torque_factoring_with_times_scaled_is_exact() -> None:
 
 @pytest.mark.parametrize("golfer", ["bjh", "gmh", "gw"])
 def test_golfers_impact_speeds_near_the_papers(golfer: str) -> None:
-    """55.3, 53.7, 57.7 m/s: we get 57.40, 53.00, 57.37 with the documented choices (grip mass
-    centre at the wrist, 90° shoulder turn, arm mass centre from the shoulder joint).
+    """55.3, 53.7, 57.7 m/s: we get 57.30, 52.89, 57.33 with the documented choices (grip mass
+    centre at the wrist, 90° shoulder turn, arm mass centre from the shoulder joint, the
+    shaft-and-head mass centre where Table 3 puts it).
 
-    ±4 %: the paper leaves those choices open and the speed moves 5–17 % with the grip mass
-    centre alone (docs/model.md, "Open modelling choices"); B. J. Hunt is the furthest, +3.8 %.
+    ±4 %: the paper leaves those choices open and the speed moves 5–15 % with the grip mass
+    centre alone (docs/model.md, "Open modelling choices"); B. J. Hunt is the furthest, +3.6 %.
     """
     model, params = preset(golfer)
     assert impact_speed(model, params) == pytest.approx(PAPER_IMPACT_SPEED[golfer], rel=0.04)
@@ -168,8 +169,8 @@ def shaft_frequency(model: str, params: dict, held: tuple[str, ...]) -> float:
 def test_shaft_frequency_is_4_3_hz() -> None:
     """Table 3's club on its shaft joint vibrates at 4.27 Hz in the model (the paper's 4.3, to
     the 0.05 Hz its rounding allows), and at the closed form √(C_s/(I_c + M_s d²))/2π, d the
-    shaft joint to head mass centre, for Table 3's club and for G. M. Hunt's fitted one (1e-4:
-    zero crossings interpolated between 1 ms samples)."""
+    shaft joint to head mass centre, for Table 3's club and for G. M. Hunt's under both readings
+    of his fitted z5 (1e-4: zero crossings interpolated between 1 ms samples)."""
     table3 = {
         **TABLE_3["gmh"],
         **TABLE_3_COMMON,
@@ -185,11 +186,19 @@ def test_shaft_frequency_is_4_3_hz() -> None:
     assert f == pytest.approx(closed, rel=1e-4)
 
     model, gmh = preset("gmh")
-    fitted = shaft_frequency(model, gmh, ("I_s", "I_a", "I_g"))
-    d = gmh["z3"] - (gmh["z5"] + gmh["d_face"])  # the fitted, shorter club: z's are signed
-    closed = math.sqrt(gmh["C_s"] / (gmh["I_c"] + gmh["M_s"] * d**2)) / (2 * math.pi)
-    assert fitted == pytest.approx(closed, rel=1e-4)
-    assert fitted > f  # a shorter club, a stiffer-feeling shaft
+    held = ("I_s", "I_a", "I_g")
+
+    def closed_form(d: float) -> float:
+        return math.sqrt(gmh["C_s"] / (gmh["I_c"] + gmh["M_s"] * d**2)) / (2 * math.pi)
+
+    # His club's head where Table 3 puts it (the default reading): Table 3's frequency again.
+    preset_f = shaft_frequency(model, gmh, held)
+    assert preset_f == pytest.approx(closed_form(gmh["z3"] - gmh["z4"]), rel=1e-4)
+    assert preset_f == pytest.approx(f, rel=1e-3)
+    # The head following his fitted, shorter club's face: a stiffer-feeling shaft.
+    follows = shaft_frequency(model, {**gmh, "head_follows_face": 1.0}, held)
+    assert follows == pytest.approx(closed_form(gmh["z3"] - (gmh["z5"] + gmh["d_face"])), rel=1e-4)
+    assert follows > preset_f
 
 
 def test_lampsas_swing_is_slower_than_the_2b_optimum() -> None:
@@ -217,11 +226,6 @@ def _z1_from_n0(golfer: str, p: dict) -> dict:
     return {**p, "z1": p["z1"] - p["y1"]}
 
 
-def _head_at_table_3(golfer: str, p: dict) -> dict:
-    t = TABLE_3[golfer]
-    return {**p, "d_face": -(t["z4"] - t["z2"]) - p["z5"]}
-
-
 def _absolute_angles(golfer: str, p: dict) -> dict:
     arm, grip = p["theta_arm0"], p["theta_grip0"]
     return {**p, "theta_arm0": arm + math.pi / 2, "theta_grip0": grip - arm}
@@ -234,23 +238,23 @@ def _no_slopes(golfer: str, p: dict) -> dict:
 @pytest.mark.parametrize(
     "change, percent",
     [
-        ({"z_g": 0.06}, (-6.7, -8.0, -5.3)),
-        ({"z_g": 0.12}, (-15.6, -17.2, -11.5)),
-        ({"theta_s0": -2.0}, (0.6, -4.6, 0.7)),
-        ({"theta_s0": -1.3}, (-2.4, 0.4, -2.5)),
-        ({"theta_s0": -1.0}, (-7.1, -1.2, -6.9)),
-        (_z1_from_n0, (1.7, 5.9, 9.5)),
-        (_head_at_table_3, (-0.2, -0.2, -0.1)),
-        ({"C_sa": 1000.0}, (0.7, 2.8, 2.3)),
+        ({"z_g": 0.06}, (-6.0, -6.7, -5.1)),
+        ({"z_g": 0.12}, (-14.6, -14.7, -11.3)),
+        ({"theta_s0": -2.0}, (1.2, -3.2, 0.9)),
+        ({"theta_s0": -1.3}, (-2.7, -0.4, -2.7)),
+        ({"theta_s0": -1.0}, (-7.7, -2.9, -7.2)),
+        (_z1_from_n0, (1.4, 6.0, 9.4)),
+        ({"head_follows_face": 1.0}, (0.2, 0.2, 0.1)),
+        ({"C_sa": 1000.0}, (0.7, 2.7, 2.2)),
         ({"C_sa": 20000.0}, (0.1, 0.6, 0.2)),
-        ({"y_ball": 0.0}, (-0.5, 0.4, -0.5)),
-        ({"y_ball": 0.3}, (0.3, -0.5, 0.3)),
-        ({"C_d": 0.0}, (0.8, 0.9, 0.8)),
-        ({"lam": 50.0}, (-1.7, 1.5, 0.8)),
-        ({"lam": 200.0}, (-0.3, -0.9, -0.3)),
+        ({"y_ball": 0.0}, (-0.6, 0.1, -0.5)),
+        ({"y_ball": 0.3}, (0.4, -0.3, 0.4)),
+        ({"C_d": 0.0}, (0.7, 0.8, 0.8)),
+        ({"lam": 50.0}, (-1.7, 1.4, 0.7)),
+        ({"lam": 200.0}, (-0.3, -0.8, -0.3)),
         ({"D_sa": 0.0}, (-0.1, -0.4, -0.1)),
         ({"D_w": 0.0}, (-0.4, -0.0, -0.0)),
-        (_absolute_angles, (-48.8, -35.7, -41.1)),
+        (_absolute_angles, (-49.3, -36.5, -41.2)),
         (_no_slopes, (-0.3, 0.0, 0.0)),
     ],
     ids=lambda v: v.__name__.strip("_") if callable(v) else str(v),

@@ -15,8 +15,14 @@ from sim.simulate import simulate
 
 @pytest.fixture(scope="module")
 def stored():
-    """G. M. Hunt's near-optimal result as the service stores it: JSON, None for NaN."""
+    """G. M. Hunt's near-optimal result as the service stores it: JSON, None for NaN.
+
+    With the shaft-and-head mass centre following his fitted face (``head_follows_face=1``):
+    then his fitted arms peak after the club, the out-of-order swing these tests need.  Where
+    Table 3 puts it (the default, docs/session.md) his fitted swing peaks in order.
+    """
     model, params = preset("gmh")
+    params = {**params, "head_follows_face": 1.0}
     return json.loads(json.dumps(optimize(model, params, "paper").to_dict()))
 
 

@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 
 import sim
-from sim.cli import capture, catalogue, identify, improve, release, swings
+from sim.cli import capture, catalogue, identify, improve, release, session, swings
 from sim.cli.common import Typer
 
 app = Typer(
@@ -35,6 +35,7 @@ COMMANDS = (
 for command in COMMANDS:
     app.command()(command)
 app.command(name="import")(capture.import_)
+app.add_typer(session.app, name="session")
 
 
 def _print_version(value: bool) -> None:
