@@ -6,9 +6,9 @@ except those under ``if TYPE_CHECKING:``, which never run; importing a module fr
 package also runs the package's ``__init__``, and counts as importing it.  The runtime checks
 import in a fresh interpreter, so that what this test session has loaded plays no part.
 
-Holding ``app`` and ``worker`` to the same rules is one line: add them to ACYCLIC (today that
-finds ``app.viewer`` → ``app.dashboard`` → ``app.dashboard.routes`` → ``app.viewer``), and
-``"app": ("worker",)`` to FORBIDDEN (``app.main`` imports ``worker.celery_app``).
+Holding ``app`` and ``worker`` to the same rules is one line each: add them to ACYCLIC (they
+have no cycle today), and ``"app": ("worker",)`` to FORBIDDEN (today ``app.main`` imports
+``worker.celery_app``).
 """
 
 from __future__ import annotations
