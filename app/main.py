@@ -9,6 +9,8 @@ from fastapi import FastAPI, Request, status
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import OperationalError
 
+from app.api import docs
+from app.api.errors import install_handlers
 from app.api.routes import coaches, golfers, health, jobs, swings
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
@@ -35,7 +37,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "upload swings, fit the golfer's torques, find his near-optimal swing.",
         lifespan=lifespan,
         openapi_url=f"{API_PREFIX}/openapi.json",
-        docs_url=f"{API_PREFIX}/docs",
+        docs_url=None,  # app.api.docs serves it from local assets
         redoc_url=None,
     )
     from worker.celery_app import make_celery
@@ -43,6 +45,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.celery = make_celery(settings)
     app.add_middleware(BodySizeLimit, limit=settings.max_body_bytes)
+    install_handlers(app)
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(_request: Request, exc: OperationalError) -> JSONResponse:
@@ -54,7 +57,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             headers={"Retry-After": "2"},
         )
 
-    for module in (health, coaches, golfers, swings, jobs):
+    for module in (health, coaches, golfers, swings, jobs, docs):
         app.include_router(module.router, prefix=API_PREFIX)
 
     # ---- Dashboard (issue 5) ---------------------------------------------------------------

@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 import datetime as dt
+import re
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, AliasChoices, BaseModel, ConfigDict, Field
+from pydantic import (
+    AfterValidator,
+    AliasChoices,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    WithJsonSchema,
+)
 
 
 def _as_utc(value: dt.datetime) -> dt.datetime:
@@ -15,11 +24,63 @@ def _as_utc(value: dt.datetime) -> dt.datetime:
 
 UTCDateTime = Annotated[dt.datetime, AfterValidator(_as_utc)]
 Model = Literal["arm-club", "arm-club-flex", "shoulder-arm-club"]
-Name = Annotated[str, Field(min_length=1, max_length=200)]
+
+# Text fields hold no control characters (a NUL, which PostgreSQL cannot store, above all): a
+# one-line text none at all, notes their tabs and line breaks.  Both databases then give the
+# same answer, a 422, and the pattern tells clients so in the schema.
+_LINE = "[^\\x00-\\x1f\\x7f]"
+_PARAGRAPH = "[^\\x00-\\x08\\x0b\\x0c\\x0e-\\x1f\\x7f]"
+
+
+def _text_type(max_length: int, min_length: int = 0, paragraphs: bool = False) -> Any:
+    allowed = _PARAGRAPH if paragraphs else _LINE
+    refused = re.compile(allowed.replace("[^", "[", 1))
+
+    def printable(value: str) -> str:
+        bad = refused.search(value)
+        if bad:
+            raise ValueError(f"contains the control character U+{ord(bad.group()):04X}")
+        return value
+
+    schema = {"type": "string", "minLength": min_length, "maxLength": max_length}
+    return Annotated[
+        str,
+        Field(min_length=min_length, max_length=max_length),
+        AfterValidator(printable),
+        WithJsonSchema(schema | {"pattern": f"^{allowed}*$"}),
+    ]
+
+
+Name = _text_type(200, min_length=1)
+Club = _text_type(40)
+Label = _text_type(200)
+Notes = _text_type(10_000, paragraphs=True)
+
+
+def _iso_date(value: object) -> object:
+    """A date is written YYYY-MM-DD in ASCII digits: no epoch seconds, no other digits."""
+    if isinstance(value, dt.date) and not isinstance(value, dt.datetime):
+        return value
+    if isinstance(value, str) and re.fullmatch(r"[0-9]{4}-[0-9]{2}-[0-9]{2}", value):
+        try:
+            return dt.date.fromisoformat(value)
+        except ValueError:
+            raise ValueError(f"{value} is not a day of the calendar") from None
+    raise ValueError("a date is written YYYY-MM-DD")
+
+
+ISODate = Annotated[
+    dt.date,
+    BeforeValidator(_iso_date),
+    WithJsonSchema({"type": "string", "format": "date"}),
+]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """A request body: unknown keys refused, and no coercion that hides a mistake ("10" or
+    true for a number)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class Out(BaseModel):
@@ -45,7 +106,6 @@ class CoachCreated(CoachPublic):
 Height = Annotated[float, Field(ge=1.0, le=2.5, description="standing height, m")]
 Mass = Annotated[float, Field(ge=30.0, le=250.0, description="body mass, kg")]
 Handedness = Literal["right", "left"]
-Notes = Annotated[str, Field(max_length=10_000)]
 
 
 class GolferCreate(Strict):
@@ -80,9 +140,9 @@ class GolferPublic(Out):
 
 # -- swings ----------------------------------------------------------------------------------
 class SwingMeta(Strict):
-    date: dt.date | None = Field(None, description="day of the session; default today")
-    club: Annotated[str, Field(max_length=40)] = ""
-    label: Annotated[str, Field(max_length=200)] = ""
+    date: ISODate | None = Field(None, description="day of the session; default today")
+    club: Club = ""
+    label: Label = ""
 
 
 class SwingJSON(SwingMeta):
@@ -100,7 +160,7 @@ class SwingPublic(Out):
     label: str
     source: str
     n_samples: int
-    duration_s: float
+    duration_s: float = Field(description="first to last sample, s")
     has_shoulder: bool
     phi: float | None
     plane_residual_mm: float | None
@@ -114,7 +174,13 @@ class SwingDetail(SwingPublic):
 
 
 # -- jobs ------------------------------------------------------------------------------------
-JobId = Annotated[int, Field(ge=1, le=2**31 - 1)]
+def _whole(value: object) -> object:
+    # JSON Schema's integer includes 7.0; strict mode alone would refuse it.
+    return int(value) if isinstance(value, float) and value.is_integer() else value
+
+
+JobId = Annotated[int, Field(ge=1, le=2**31 - 1), BeforeValidator(_whole)]
+Seed = Annotated[int, Field(ge=0, le=2**31 - 1), BeforeValidator(_whole)]
 Budget = Annotated[
     float, Field(gt=0, le=86_400, description="seconds; the work returns its best so far")
 ]
@@ -123,7 +189,7 @@ Budget = Annotated[
 class FitJob(Strict):
     kind: Literal["fit"]
     model: Model = "shoulder-arm-club"
-    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
+    seed: Seed = 0
     time_budget: Budget | None = None
 
 

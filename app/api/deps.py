@@ -9,6 +9,7 @@ from typing import Annotated
 from celery import Celery
 from fastapi import Depends, HTTPException, Path, Query, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from pydantic import BeforeValidator
 from sqlmodel import Session, select
 
 from app.core.config import Settings
@@ -75,9 +76,16 @@ def require_admin(settings: SettingsDep, credentials: Credentials) -> None:
 CoachDep = Annotated[Coach, Depends(current_coach)]
 
 
+def _ascii_digits(value: object) -> object:
+    # int() reads Arabic-Indic, full-width and "1_000" digits too: a URL's number is 0-9 only.
+    if isinstance(value, str) and not (value.isascii() and value.isdigit()):
+        raise ValueError("a whole number in the digits 0-9")
+    return value
+
+
 # Row ids are 32-bit (PostgreSQL INTEGER): a larger id names no row, and the database drivers
 # refuse to bind it, so it is rejected up front as a 422.
 MAX_ID = 2**31 - 1
-Id = Annotated[int, Path(ge=1, le=MAX_ID)]
-Offset = Annotated[int, Query(ge=0, le=MAX_ID)]
-Limit = Annotated[int, Query(ge=1, le=1000)]
+Id = Annotated[int, Path(ge=1, le=MAX_ID), BeforeValidator(_ascii_digits)]
+Offset = Annotated[int, Query(ge=0, le=MAX_ID), BeforeValidator(_ascii_digits)]
+Limit = Annotated[int, Query(ge=1, le=1000), BeforeValidator(_ascii_digits)]

@@ -1,17 +1,28 @@
-"""Helpers that turn bad input into 4xx JSON errors naming the field or row."""
+"""Errors: helpers that turn bad input into 4xx JSON naming the field or row, the handler that
+renders every 422 from plain, encodable values, and the OpenAPI description of each answer."""
 
 from __future__ import annotations
 
+import math
 from typing import Any, TypeVar
 
-from fastapi import HTTPException, status
+from fastapi import FastAPI, HTTPException, Request, status
+from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
-from pydantic import ValidationError
+from fastapi.responses import JSONResponse, Response
+from pydantic import BaseModel, Field, ValidationError
 from sqlmodel import Session, SQLModel
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import compile_path
 
 from app.models import Coach
 
 T = TypeVar("T", bound=SQLModel)
+
+# A 422 lists at most this many errors, each string cut to TEXT_LIMIT characters: an upload
+# with 100 000 bad keys gets a short answer, not one as large as itself.
+MAX_ERRORS = 20
+TEXT_LIMIT = 200
 
 
 def not_found(what: str, id_: int) -> HTTPException:
@@ -42,3 +53,108 @@ def from_pydantic(
             for e in exc.errors()
         ]
     )
+
+
+# -- rendering ---------------------------------------------------------------------------------
+def _text(value: object) -> str:
+    """Printable, UTF-8-encodable and short, whatever the request held."""
+    text = str(value).encode("utf-8", "backslashreplace").decode("utf-8")
+    return text if len(text) <= TEXT_LIMIT else text[:TEXT_LIMIT] + "..."
+
+
+def _plain(value: object) -> str | int | float | bool | None:
+    if value is None or isinstance(value, bool | int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else _text(value)
+    return _text(value)
+
+
+def plain_errors(errors: Any) -> list[dict[str, Any]]:
+    """Validation errors as JSON-safe dicts: loc, msg, type and, where given, row, field and
+    ctx.  The input is never echoed: it may be huge, or not encodable (NaN, a lone surrogate)."""
+    out = []
+    for e in list(errors)[:MAX_ERRORS]:
+        item: dict[str, Any] = {
+            "loc": [x if isinstance(x, int) else _text(x) for x in e.get("loc", ())],
+            "msg": _text(e.get("msg", "")),
+            "type": _text(e.get("type", "value_error")),
+        }
+        for key in ("row", "field"):
+            if key in e:
+                item[key] = _plain(e[key])
+        if isinstance(e.get("ctx"), dict):
+            item["ctx"] = {_text(k): _plain(v) for k, v in e["ctx"].items()}
+        out.append(item)
+    return out
+
+
+async def _validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    return JSONResponse(
+        {"detail": plain_errors(exc.errors())},
+        status_code=status.HTTP_422_UNPROCESSABLE_CONTENT,
+    )
+
+
+async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
+    if exc.status_code != status.HTTP_405_METHOD_NOT_ALLOWED:
+        return await http_exception_handler(request, exc)
+    # Starlette's Allow names the methods of the first route on the path, but each method of
+    # a path is a route of its own here: Allow names the methods the schema lists for it.
+    headers = dict(exc.headers or {})
+    for template, operations in request.app.openapi()["paths"].items():
+        if compile_path(template)[0].match(request.url.path):
+            headers["Allow"] = ", ".join(sorted(m.upper() for m in operations))
+    return JSONResponse({"detail": exc.detail}, exc.status_code, headers=headers)
+
+
+def install_handlers(app: FastAPI) -> None:
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+
+
+# -- OpenAPI -----------------------------------------------------------------------------------
+class Problem(BaseModel):
+    detail: str = Field(description="what went wrong, in words")
+
+
+class FieldProblem(BaseModel):
+    loc: list[str | int] = Field(
+        description="where: body, path or query, then the field and, in a recording, the row"
+    )
+    msg: str
+    type: str
+    row: int | None = Field(None, description="1-based data row of a recording")
+    field: str | None = Field(None, description="the recording's column, key or marker")
+    ctx: dict[str, Any] | None = None
+
+
+class ValidationProblem(BaseModel):
+    detail: list[FieldProblem]
+
+
+_ANSWERS: dict[int, tuple[type[BaseModel], str]] = {
+    401: (Problem, "no `Authorization: Bearer` header, or a token of no coach"),
+    403: (Problem, "not the admin token, or coaches cannot be created over HTTP"),
+    404: (Problem, "no such row among the coach's own (another coach's answers the same)"),
+    409: (Problem, "the request conflicts with the state of the row"),
+    413: (ValidationProblem, "the body is larger than DOWNSWING_MAX_BODY_BYTES"),
+    415: (Problem, "the body's content type is not the one this operation takes"),
+    422: (ValidationProblem, "a parameter or the body is invalid; `loc` names where"),
+    503: (Problem, "the database (or the job queue) is unavailable: retry after Retry-After s"),
+}
+_HEADERS = {
+    401: {"WWW-Authenticate": {"schema": {"type": "string"}, "description": "Bearer"}},
+    503: {"Retry-After": {"schema": {"type": "integer"}, "description": "seconds"}},
+}
+
+
+def answers(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` for the error statuses an operation really gives."""
+    out: dict[int | str, dict[str, Any]] = {}
+    for code in codes:
+        model, description = _ANSWERS[code]
+        out[code] = {"model": model, "description": description}
+        if code in _HEADERS:
+            out[code]["headers"] = _HEADERS[code]
+    return out

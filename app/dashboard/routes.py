@@ -2,12 +2,14 @@
 
 Writes (upload, starting jobs) go through the REST API's own handlers, so validation, storage
 and queueing are the API's; the dashboard only swaps the bearer header for its cookie session
-and turns the API's 4xx answers into a page that shows the message.
+and turns the API's 4xx answers into a page that shows the message.  Its ids have the API's
+bounds, and a missing or invalid one gets a 404 or 422 page.
 """
 
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable, Coroutine
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
@@ -15,10 +17,12 @@ from urllib.parse import urlparse
 from fastapi import APIRouter, Form, HTTPException, Request, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, RedirectResponse, Response
+from fastapi.routing import APIRoute
 from fastapi.templating import Jinja2Templates
+from starlette.concurrency import run_in_threadpool
 
-from app.api.deps import CeleryDep, SessionDep
-from app.api.errors import owned
+from app.api.deps import CeleryDep, Id, SessionDep
+from app.api.errors import owned, plain_errors
 from app.api.routes import jobs as jobs_api
 from app.api.routes import swings as swings_api
 from app.dashboard import data, views
@@ -28,7 +32,32 @@ from app.schemas import FitJob, JobPublic, OptimizeJob
 
 HERE = Path(__file__).parent
 templates = Jinja2Templates(directory=HERE / "templates")
-router = APIRouter(prefix="/dashboard", include_in_schema=False)
+
+
+class PageRoute(APIRoute):
+    """A dashboard route whose 404 and 422 answers are pages saying what is wrong (its JSON
+    endpoints, ``*.json``, keep the API's JSON errors)."""
+
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        handle = super().get_route_handler()
+        if self.path.endswith(".json"):
+            return handle
+
+        async def page(request: Request) -> Response:
+            try:
+                return await handle(request)
+            except RequestValidationError as exc:
+                code, message = status.HTTP_422_UNPROCESSABLE_CONTENT, _error_text(exc)
+            except HTTPException as exc:
+                if exc.status_code != status.HTTP_404_NOT_FOUND:
+                    raise
+                code, message = exc.status_code, _error_text(exc)
+            return _render(request, "error.html", code, coach=None, code=code, message=message)
+
+        return page
+
+
+router = APIRouter(prefix="/dashboard", include_in_schema=False, route_class=PageRoute)
 STATIC = {p.name: p for p in (HERE / "static").iterdir() if p.is_file()}  # the only files served
 _viewer_lock = threading.Lock()
 
@@ -43,7 +72,9 @@ def _see_other(url: str) -> RedirectResponse:
 
 def _error_text(exc: HTTPException | RequestValidationError) -> str:
     if isinstance(exc, RequestValidationError):
-        return "; ".join(str(e.get("msg", e)) for e in exc.errors())
+        return "; ".join(
+            f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in plain_errors(exc.errors())
+        )
     return str(exc.detail)
 
 
@@ -123,24 +154,35 @@ def _golfer_page(
 
 @router.get("/golfers/{golfer_id}", response_class=HTMLResponse)
 def golfer_page(
-    golfer_id: int, request: Request, coach: PageCoach, session: SessionDep
+    golfer_id: Id, request: Request, coach: PageCoach, session: SessionDep
 ) -> HTMLResponse:
     return _golfer_page(request, coach, session, owned(session, Golfer, golfer_id, coach))
 
 
 @router.post("/golfers/{golfer_id}/swings")
 async def upload_swing(
-    golfer_id: int, request: Request, coach: PageCoach, session: SessionDep
+    golfer_id: Id, request: Request, coach: PageCoach, session: SessionDep
 ) -> Response:
-    golfer = owned(session, Golfer, golfer_id, coach)
+    # As in the API: the body is in memory, and parsing and storing it is thread-pool work.
+    raw = await request.body()
+    content_type = request.headers.get("content-type", "")
+    return await run_in_threadpool(_upload, request, coach, session, golfer_id, raw, content_type)
+
+
+def _upload(
+    request: Request, coach: Coach, session: SessionDep, golfer_id: int, raw: bytes, ctype: str
+) -> Response:
     try:
-        swing = await swings_api.upload(golfer_id, request, coach, session)
+        swing = swings_api.store_upload(session, coach, golfer_id, raw, ctype)
     except (HTTPException, RequestValidationError) as exc:
+        if isinstance(exc, HTTPException) and exc.status_code == status.HTTP_404_NOT_FOUND:
+            raise
         code = (
             exc.status_code
             if isinstance(exc, HTTPException)
             else status.HTTP_422_UNPROCESSABLE_CONTENT
         )
+        golfer = owned(session, Golfer, golfer_id, coach)
         return _golfer_page(
             request, coach, session, golfer, code, f"Upload rejected: {_error_text(exc)}"
         )
@@ -175,14 +217,14 @@ def _swing_page(
 
 @router.get("/swings/{swing_id}", response_class=HTMLResponse)
 def swing_page(
-    swing_id: int, request: Request, coach: PageCoach, session: SessionDep
+    swing_id: Id, request: Request, coach: PageCoach, session: SessionDep
 ) -> HTMLResponse:
     return _swing_page(request, coach, session, owned(session, Swing, swing_id, coach))
 
 
 @router.post("/swings/{swing_id}/jobs")
 def start_job(
-    swing_id: int,
+    swing_id: Id,
     request: Request,
     coach: PageCoach,
     session: SessionDep,
@@ -220,13 +262,13 @@ def start_job(
 
 
 @router.get("/jobs/{job_id}.json")
-def job_progress(job_id: int, coach: JsonCoach, session: SessionDep) -> JSONResponse:
+def job_progress(job_id: Id, coach: JsonCoach, session: SessionDep) -> JSONResponse:
     job = jobs_api.read(job_id, coach, session)
     return JSONResponse(JobPublic.model_validate(job).model_dump(mode="json"))
 
 
 @router.get("/swings/{swing_id}/view")
-def view_3d(swing_id: int, request: Request, coach: PageCoach, session: SessionDep) -> Response:
+def view_3d(swing_id: Id, request: Request, coach: PageCoach, session: SessionDep) -> Response:
     """Authorise this coach for this swing's 3-D view and send him there with a fresh token."""
     owned(session, Swing, swing_id, coach)
     return _see_other(_viewer(request).url_for(swing_id))

@@ -27,6 +27,19 @@ class Api:
     def close(self) -> None:
         self.client.__exit__(None, None, None)
 
+    def rows(self) -> dict[str, int]:
+        """Rows in every table: equal before and after a refused request."""
+        from sqlmodel import Session, func, select
+
+        from app.db import get_engine
+        from app.models import Coach, Golfer, Job, Result, Swing
+
+        with Session(get_engine(self.settings)) as s:
+            return {
+                t.__name__: s.exec(select(func.count()).select_from(t)).one()
+                for t in (Coach, Golfer, Swing, Job, Result)
+            }
+
     def request(self, method: str, path: str, token: str | None = None, **kw):
         headers = kw.pop("headers", {})
         if token:

@@ -322,7 +322,8 @@ def test_pack_unpack_round_trip():
         ({"kind": "fit", "colour": "red"}, 422, "colour"),
         ({"kind": "study"}, 422, "study"),
         ({"kind": "optimize"}, 409, None),
-        ({"kind": "optimize", "fit_job_id": 12345}, 422, "fit_job_id"),
+        # Well formed, but no such fit among the stored jobs: a conflict with their state.
+        ({"kind": "optimize", "fit_job_id": 12345}, 409, "fit_job_id"),
         ({}, 422, None),
     ],
 )
@@ -331,7 +332,9 @@ def test_bad_job_request(api, spec, status, field):
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
     r = api.request("POST", f"/swings/{s['id']}/jobs", token, json=spec)
     assert r.status_code == status, r.text
-    if field:
+    if field and status == 409:
+        assert r.json()["detail"].startswith(f"{field}:"), r.json()
+    elif field:
         assert field in [e["loc"][-1] for e in r.json()["detail"]], r.json()
     assert count(api, Job) == 0
 

@@ -6,8 +6,9 @@ from fastapi import APIRouter, Query, Response, status
 from sqlmodel import select
 
 from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
-from app.api.errors import owned
+from app.api.errors import answers, owned
 from app.api.present import results_where
+from app.api.routing import StrictRoute
 from app.models import Golfer, Job, JobStatus, Result, Swing, utcnow
 from app.schemas import (
     GolferCreate,
@@ -18,7 +19,7 @@ from app.schemas import (
     SessionPoint,
 )
 
-router = APIRouter(prefix="/golfers", tags=["golfers"])
+router = APIRouter(prefix="/golfers", tags=["golfers"], route_class=StrictRoute)
 
 STRENGTHS = ("tau_smx", "tau_amx", "tau_wmx")
 
@@ -30,7 +31,14 @@ def body_parameters(height_m: float, mass_kg: float) -> dict[str, float]:
     return {k: float(v) for k, v in standard_man(height_m, mass_kg).items()}
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, response_model=GolferPublic)
+@router.post(
+    "",
+    operation_id="create_golfer",
+    status_code=status.HTTP_201_CREATED,
+    response_model=GolferPublic,
+    responses=answers(401, 413, 415, 422, 503),
+    summary="Add a golfer; his body starts from the standard man scaled to him",
+)
 def create(body: GolferCreate, coach: CoachDep, session: SessionDep) -> Golfer:
     golfer = Golfer(
         coach_id=coach.id,
@@ -43,7 +51,13 @@ def create(body: GolferCreate, coach: CoachDep, session: SessionDep) -> Golfer:
     return golfer
 
 
-@router.get("", response_model=list[GolferPublic])
+@router.get(
+    "",
+    operation_id="list_golfers",
+    response_model=list[GolferPublic],
+    responses=answers(401, 422, 503),
+    summary="The coach's golfers",
+)
 def list_(
     coach: CoachDep, session: SessionDep, offset: Offset = 0, limit: Limit = 100
 ) -> list[Golfer]:
@@ -57,14 +71,22 @@ def list_(
     return list(session.exec(q).all())
 
 
-@router.get("/{golfer_id}", response_model=GolferPublic)
+@router.get(
+    "/{golfer_id}",
+    operation_id="read_golfer",
+    response_model=GolferPublic,
+    responses=answers(401, 404, 422, 503),
+    summary="A golfer",
+)
 def read(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Golfer:
     return owned(session, Golfer, golfer_id, coach)
 
 
 @router.patch(
     "/{golfer_id}",
+    operation_id="update_golfer",
     response_model=GolferPublic,
+    responses=answers(401, 404, 413, 415, 422, 503),
     summary="Update; a new height or mass rescales his body parameters",
 )
 def update(golfer_id: Id, body: GolferUpdate, coach: CoachDep, session: SessionDep) -> Golfer:
@@ -83,7 +105,9 @@ def update(golfer_id: Id, body: GolferUpdate, coach: CoachDep, session: SessionD
 
 @router.delete(
     "/{golfer_id}",
+    operation_id="delete_golfer",
     status_code=status.HTTP_204_NO_CONTENT,
+    responses=answers(401, 404, 422, 503),
     summary="Delete him with his swings, jobs and results",
 )
 def delete(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Response:
@@ -95,7 +119,9 @@ def delete(golfer_id: Id, coach: CoachDep, session: SessionDep) -> Response:
 
 @router.get(
     "/{golfer_id}/results",
+    operation_id="list_golfer_results",
     response_model=list[ResultPublic],
+    responses=answers(401, 404, 422, 503),
     summary="All results of his swings, newest first",
 )
 def results(
@@ -111,7 +137,9 @@ def results(
 
 @router.get(
     "/{golfer_id}/history",
+    operation_id="read_golfer_history",
     response_model=GolferHistory,
+    responses=answers(401, 404, 422, 503),
     summary="How his fitted strengths and speed change across sessions",
 )
 def history(golfer_id: Id, coach: CoachDep, session: SessionDep) -> GolferHistory:

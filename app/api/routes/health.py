@@ -7,13 +7,20 @@ from fastapi.responses import JSONResponse
 from sqlalchemy import text
 
 from app.api.deps import CeleryDep, SettingsDep
+from app.api.routing import StrictRoute
 from app.db import get_engine
 from app.schemas import Health
 
-router = APIRouter(tags=["health"])
+router = APIRouter(tags=["health"], route_class=StrictRoute)
 
 
-@router.get("/health", response_model=Health, responses={503: {"model": Health}})
+@router.get(
+    "/health",
+    operation_id="read_health",
+    response_model=Health,
+    responses={503: {"model": Health, "description": "the database or the broker is down"}},
+    summary="Readiness of the API, its database and its broker",
+)
 def health(settings: SettingsDep, celery: CeleryDep) -> JSONResponse:
     checks = {}
     try:

@@ -7,15 +7,22 @@ from sqlalchemy import update
 from sqlmodel import col, select
 
 from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
-from app.api.errors import owned
+from app.api.errors import answers, owned
 from app.api.present import result_public
+from app.api.routing import StrictRoute
 from app.models import TERMINAL, Job, JobStatus, Result, utcnow
 from app.schemas import JobPublic, ResultPublic, Status
 
-router = APIRouter(prefix="/jobs", tags=["jobs"])
+router = APIRouter(prefix="/jobs", tags=["jobs"], route_class=StrictRoute)
 
 
-@router.get("", response_model=list[JobPublic], summary="The coach's jobs, newest first")
+@router.get(
+    "",
+    operation_id="list_jobs",
+    response_model=list[JobPublic],
+    responses=answers(401, 422, 503),
+    summary="The coach's jobs, newest first",
+)
 def list_(
     coach: CoachDep,
     session: SessionDep,
@@ -29,14 +36,22 @@ def list_(
     return list(session.exec(q.order_by(col(Job.id).desc()).offset(offset).limit(limit)).all())
 
 
-@router.get("/{job_id}", response_model=JobPublic)
+@router.get(
+    "/{job_id}",
+    operation_id="read_job",
+    response_model=JobPublic,
+    responses=answers(401, 404, 422, 503),
+    summary="A job's status, progress and error",
+)
 def read(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
     return owned(session, Job, job_id, coach)
 
 
 @router.post(
     "/{job_id}/cancel",
+    operation_id="cancel_job",
     response_model=JobPublic,
+    responses=answers(401, 404, 409, 422, 503),
     summary="Cancel: a queued job at once, a running one at its next progress check",
 )
 def cancel(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
@@ -65,7 +80,11 @@ def cancel(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
 
 
 @router.get(
-    "/{job_id}/result", response_model=ResultPublic, summary="The result of a succeeded job"
+    "/{job_id}/result",
+    operation_id="read_job_result",
+    response_model=ResultPublic,
+    responses=answers(401, 404, 422, 503),
+    summary="The result of a succeeded job",
 )
 def result(
     job_id: Id,

@@ -3,25 +3,26 @@
 from __future__ import annotations
 
 import datetime as dt
-import json
 from typing import Any
 
 from fastapi import APIRouter, HTTPException, Query, Request, status
-from pydantic import ValidationError
+from pydantic import TypeAdapter, ValidationError
 from sqlmodel import Session, col, select
 from starlette.concurrency import run_in_threadpool
-from starlette.datastructures import UploadFile
-from starlette.formparsers import MultiPartException
 
 from app import arrays
+from app.api.bodies import FilePart, is_json, parse_json, parse_multipart
 from app.api.deps import CeleryDep, CoachDep, Id, Limit, Offset, SessionDep
-from app.api.errors import from_pydantic, invalid, owned
+from app.api.errors import answers, from_pydantic, invalid, owned
 from app.api.present import results_where, swing_detail
+from app.api.routing import StrictRoute
 from app.jobs import send_job
 from app.models import Coach, Golfer, Job, JobStatus, Result, Swing
 from app.schemas import (
+    Club,
     JobCreate,
     JobPublic,
+    Label,
     ResultPublic,
     SwingDetail,
     SwingJSON,
@@ -29,92 +30,69 @@ from app.schemas import (
     SwingPublic,
 )
 
-router = APIRouter(tags=["swings"])
+router = APIRouter(tags=["swings"], route_class=StrictRoute)
 
+_FORM_FIELDS = ("file", "date", "club", "label")
+_CSV_FORM = {
+    "type": "object",
+    "required": ["file"],
+    "additionalProperties": False,
+    "properties": {
+        "file": {
+            "type": "string",
+            "format": "binary",
+            "description": "UTF-8 CSV: columns t,wrist_y,wrist_z,club_y,club_z"
+            "[,shoulder_y,shoulder_z] in any order, SI units",
+        },
+        "date": {"type": "string", "format": "date", "description": "day of the session"},
+        "club": TypeAdapter(Club).json_schema(),
+        "label": TypeAdapter(Label).json_schema(),
+    },
+}
 _UPLOAD_DOC = {
     "requestBody": {
         "required": True,
-        "description": "A CSV file (multipart field `file`, columns t,wrist_y,wrist_z,club_y,club_z"
-        "[,shoulder_y,shoulder_z]) or a JSON body holding a sim recording (2-D or 3-D).",
-        "content": {
-            "application/json": {"schema": SwingJSON.model_json_schema()},
-            "multipart/form-data": {
-                "schema": {
-                    "type": "object",
-                    "required": ["file"],
-                    "properties": {
-                        "file": {"type": "string", "format": "binary"},
-                        "date": {"type": "string", "format": "date"},
-                        "club": {"type": "string", "maxLength": 40},
-                        "label": {"type": "string", "maxLength": 200},
-                    },
-                }
-            },
-        },
+        "content": {"multipart/form-data": {"schema": _CSV_FORM}},
     }
 }
 
 
-async def _parse_upload(request: Request) -> tuple[Any, SwingMeta, str]:
-    """(recording, metadata, source) from either body form, or a 4xx naming what is wrong."""
-    from sim.recording import Recording, RecordingError
-
-    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-    if ctype == "multipart/form-data":
-        try:
-            form = await request.form(max_files=1, max_fields=10)
-        except MultiPartException as exc:
-            raise invalid(("body",), f"malformed multipart body: {exc.message}") from exc
-        upload = form.get("file")
-        if not isinstance(upload, UploadFile):
-            raise invalid(
-                ("body", "file"), "a CSV file is required in the multipart field 'file'", "missing"
-            )
-        try:
-            text = (await upload.read()).decode("utf-8-sig")
-        except UnicodeDecodeError as exc:
-            raise invalid(
-                ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
-            ) from exc
-        # A form's blank field (an HTML date input left empty posts "date=") means "not given":
-        # the default applies, as when the field is left out.
-        meta_in = {
-            k: v
-            for k, v in form.items()
-            if k in ("date", "club", "label") and isinstance(v, str) and v.strip()
-        }
-        unknown = sorted(set(form.keys()) - {"file", "date", "club", "label"})
-        if unknown:
-            raise invalid(
-                ("body", unknown[0]), "unknown form field; expected file, date, club, label"
-            )
-        try:
-            meta = SwingMeta.model_validate(meta_in)
-        except ValidationError as exc:
-            raise from_pydantic(exc) from exc
-        parse, source, loc = (lambda: Recording.from_csv(text)), "csv", ("body", "file")
-    elif ctype == "application/json":
-        try:
-            body = json.loads(await request.body())
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise invalid(("body",), f"the body is not valid JSON: {exc}", "json_invalid") from exc
-        try:
-            upload_json = SwingJSON.model_validate(body)
-        except ValidationError as exc:
-            raise from_pydantic(exc) from exc
-        meta = SwingMeta.model_validate(upload_json.model_dump(exclude={"recording"}))
-        parse, source, loc = (
-            (lambda: Recording.from_json(upload_json.recording)),
-            "json",
-            ("body", "recording"),
+def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
+    form = parse_multipart(raw, content_type)
+    upload = form.pop("file", None)
+    if not isinstance(upload, FilePart):
+        raise invalid(
+            ("body", "file"), "a CSV file is required in the multipart field 'file'", "missing"
         )
-    else:
-        raise HTTPException(
-            status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
-            "send multipart/form-data with a CSV in field 'file', or application/json",
+    unknown = sorted(set(form) - set(_FORM_FIELDS))
+    if unknown:
+        raise invalid(
+            ("body", unknown[0]), f"unknown form field; expected {', '.join(_FORM_FIELDS)}"
         )
     try:
-        recording = parse()
+        text = upload.content.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise invalid(
+            ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
+        ) from exc
+    for name, value in form.items():
+        if isinstance(value, FilePart):
+            raise invalid(("body", name), "a text field, not a file")
+    # A form's blank field (an HTML date input left empty posts "date=") means "not given":
+    # the default applies, as when the field is left out.
+    try:
+        meta = SwingMeta.model_validate({k: v for k, v in form.items() if str(v).strip()})
+    except ValidationError as exc:
+        raise from_pydantic(exc) from exc
+    return text, meta
+
+
+def _recording(parse: Any, loc: tuple[str, ...]) -> Any:
+    """``parse()``'s Recording, or a 422 naming the row and column at fault."""
+    from sim.recording import RecordingError
+
+    try:
+        return parse()
     except RecordingError as exc:
         where = loc + tuple(x for x in (exc.row, exc.field) if x is not None)
         raise invalid(where, str(exc), "recording", row=exc.row, field=exc.field) from exc
@@ -123,21 +101,72 @@ async def _parse_upload(request: Request) -> tuple[Any, SwingMeta, str]:
         raise invalid(
             loc, f"not a valid recording: {exc}", "recording", row=None, field=None
         ) from exc
-    return recording, meta, source
+
+
+def _store_json(session: Session, coach: Coach, golfer_id: int, body: SwingJSON) -> Swing:
+    from sim.recording import Recording
+
+    recording = _recording(lambda: Recording.from_json(body.recording), ("body", "recording"))
+    meta = SwingMeta.model_validate(body.model_dump(exclude={"recording"}))
+    return _store_swing(session, coach, golfer_id, recording, meta, "json")
+
+
+def store_upload(
+    session: Session, coach: Coach, golfer_id: int, raw: bytes, content_type: str
+) -> Swing:
+    """Read a multipart CSV (or, for clients of the first API, a JSON) upload and store it:
+    CPU and database work, for the thread pool."""
+    from sim.recording import Recording
+
+    media = content_type.split(";")[0].strip().lower()
+    if media == "multipart/form-data":
+        text, meta = _read_csv_form(raw, content_type)
+        recording = _recording(lambda: Recording.from_csv(text), ("body", "file"))
+        return _store_swing(session, coach, golfer_id, recording, meta, "csv")
+    if is_json(content_type):
+        try:
+            body = SwingJSON.model_validate(parse_json(raw))
+        except ValidationError as exc:
+            raise from_pydantic(exc) from exc
+        return _store_json(session, coach, golfer_id, body)
+    raise HTTPException(
+        status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
+        "send multipart/form-data with a CSV in the field 'file' "
+        "(a JSON recording goes to .../swings/json)",
+    )
 
 
 @router.post(
     "/golfers/{golfer_id}/swings",
+    operation_id="upload_swing",
     status_code=status.HTTP_201_CREATED,
     response_model=SwingPublic,
     openapi_extra=_UPLOAD_DOC,
-    summary="Upload a recording (CSV file or JSON body) with date, club and label",
+    responses=answers(401, 404, 413, 415, 422, 503),
+    summary="Upload a CSV recording (multipart field `file`) with date, club and label",
 )
-async def upload(golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep) -> Swing:
-    # Read and validate the body before touching the database, and do the database work off
-    # the event loop: a transaction must never stay open across an await.
-    recording, meta, source = await _parse_upload(request)
-    return await run_in_threadpool(_store_swing, session, coach, golfer_id, recording, meta, source)
+async def upload_swing(
+    golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep
+) -> Swing:
+    # The body is in memory already (BodySizeLimit); parsing and storing it is CPU and
+    # database work, done in the thread pool so that the event loop serves other requests.
+    raw = await request.body()
+    content_type = request.headers.get("content-type", "")
+    return await run_in_threadpool(store_upload, session, coach, golfer_id, raw, content_type)
+
+
+@router.post(
+    "/golfers/{golfer_id}/swings/json",
+    operation_id="upload_swing_json",
+    status_code=status.HTTP_201_CREATED,
+    response_model=SwingPublic,
+    responses=answers(401, 404, 413, 415, 422, 503),
+    summary="Upload a recording as JSON (sim's 2-D or 3-D form) with date, club and label",
+)
+def upload_swing_json(
+    golfer_id: Id, body: SwingJSON, coach: CoachDep, session: SessionDep
+) -> Swing:
+    return _store_json(session, coach, golfer_id, body)
 
 
 def _store_swing(
@@ -168,7 +197,13 @@ def _store_swing(
     return swing
 
 
-@router.get("/golfers/{golfer_id}/swings", response_model=list[SwingPublic])
+@router.get(
+    "/golfers/{golfer_id}/swings",
+    operation_id="list_swings",
+    response_model=list[SwingPublic],
+    responses=answers(401, 404, 422, 503),
+    summary="The golfer's swings, by date",
+)
 def list_(
     golfer_id: Id, coach: CoachDep, session: SessionDep, offset: Offset = 0, limit: Limit = 100
 ) -> list[Swing]:
@@ -183,12 +218,24 @@ def list_(
     return list(session.exec(q).all())
 
 
-@router.get("/swings/{swing_id}", response_model=SwingDetail, summary="A swing with its samples")
+@router.get(
+    "/swings/{swing_id}",
+    operation_id="read_swing",
+    response_model=SwingDetail,
+    responses=answers(401, 404, 422, 503),
+    summary="A swing with its samples",
+)
 def read(swing_id: Id, coach: CoachDep, session: SessionDep) -> SwingDetail:
     return swing_detail(owned(session, Swing, swing_id, coach))
 
 
-@router.delete("/swings/{swing_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete(
+    "/swings/{swing_id}",
+    operation_id="delete_swing",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=answers(401, 404, 422, 503),
+    summary="Delete a swing with its jobs and results",
+)
 def delete(swing_id: Id, coach: CoachDep, session: SessionDep) -> None:
     session.delete(owned(session, Swing, swing_id, coach))  # cascades to its jobs and results
     session.commit()
@@ -196,7 +243,9 @@ def delete(swing_id: Id, coach: CoachDep, session: SessionDep) -> None:
 
 @router.get(
     "/swings/{swing_id}/results",
+    operation_id="list_swing_results",
     response_model=list[ResultPublic],
+    responses=answers(401, 404, 422, 503),
     summary="Fits, near-optimal swings and studies of this swing, newest first",
 )
 def results(
@@ -212,8 +261,10 @@ def results(
 
 @router.post(
     "/swings/{swing_id}/jobs",
+    operation_id="create_job",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobPublic,
+    responses=answers(401, 404, 409, 413, 415, 422, 503),
     summary="Queue a fit, a near-optimal search or a study of this swing",
 )
 def create_job(
@@ -248,7 +299,13 @@ def create_job(
     return job
 
 
-@router.get("/swings/{swing_id}/jobs", response_model=list[JobPublic])
+@router.get(
+    "/swings/{swing_id}/jobs",
+    operation_id="list_swing_jobs",
+    response_model=list[JobPublic],
+    responses=answers(401, 404, 422, 503),
+    summary="The swing's jobs, oldest first",
+)
 def list_jobs(swing_id: Id, coach: CoachDep, session: SessionDep) -> list[Job]:
     owned(session, Swing, swing_id, coach)
     return list(session.exec(select(Job).where(Job.swing_id == swing_id).order_by(Job.id)).all())
@@ -265,9 +322,10 @@ def _fit_to_start_from(session, swing: Swing, fit_job_id: int | None) -> dict[st
     result = session.exec(q.order_by(col(Result.id).desc())).first()
     if result is None:
         if fit_job_id is not None:
-            raise invalid(
-                ("body", "fit_job_id"),
-                f"job {fit_job_id} is not a succeeded fit of swing {swing.id}",
+            # A well-formed request that the stored jobs cannot satisfy: a conflict, not a 422.
+            raise HTTPException(
+                status.HTTP_409_CONFLICT,
+                f"fit_job_id: job {fit_job_id} is not a succeeded fit of swing {swing.id}",
             )
         raise HTTPException(
             status.HTTP_409_CONFLICT,

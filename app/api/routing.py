@@ -1,0 +1,72 @@
+"""The API's route class: a request it does not understand is refused, not half understood.
+
+- A JSON body is parsed by :func:`app.api.bodies.parse_json` in the thread pool.  FastAPI
+  would parse it with ``json.loads`` on the event loop, and answer a 500 for NaN or for a
+  RecursionError.
+- A body of another media type gets a 415, instead of a 422 about a missing object.
+- A query parameter the operation does not take gets a 422: ``?limt=10`` is a typo, and
+  ignoring it would hide the mistake.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Coroutine
+from typing import Any
+
+from fastapi import HTTPException, Request, Response, status
+from fastapi.dependencies.models import Dependant
+from fastapi.routing import APIRoute
+from starlette.concurrency import run_in_threadpool
+
+from app.api.bodies import is_json, parse_json
+from app.api.errors import invalid
+
+
+def _query_names(dependant: Dependant) -> frozenset[str]:
+    names: set[str] = set()
+    stack = [dependant]
+    while stack:
+        d = stack.pop()
+        names.update(f.alias for f in d.query_params)
+        stack.extend(d.dependencies)
+    return frozenset(names)
+
+
+class _ParsedRequest(Request):
+    """A request whose body has been read and parsed already."""
+
+    def __init__(self, request: Request, raw: bytes, parsed: Any) -> None:
+        super().__init__(request.scope, request.receive)
+        self._raw = raw
+        self._parsed = parsed
+
+    async def body(self) -> bytes:
+        return self._raw
+
+    async def json(self) -> Any:
+        return self._parsed
+
+
+class StrictRoute(APIRoute):
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        handle = super().get_route_handler()
+        takes_json = self.body_field is not None
+        query = _query_names(self.dependant)
+
+        async def strict(request: Request) -> Response:
+            unknown = [k for k in request.query_params if k not in query]
+            if unknown:
+                raise invalid(("query", unknown[0]), "the operation takes no such parameter")
+            if not takes_json:
+                return await handle(request)
+            raw = await request.body()
+            if not raw:
+                return await handle(request)
+            if not is_json(request.headers.get("content-type")):
+                raise HTTPException(
+                    status.HTTP_415_UNSUPPORTED_MEDIA_TYPE, "send the body as application/json"
+                )
+            parsed = await run_in_threadpool(parse_json, raw)
+            return await handle(_ParsedRequest(request, raw, parsed))
+
+        return strict
