@@ -25,7 +25,11 @@ COOKIE_MAX_AGE = 12 * 3600
 def coach_for_token(session: Session, token: str) -> Coach | None:
     if not token:
         return None
-    return session.exec(select(Coach).where(Coach.token_hash == hash_token(token.strip()))).first()
+    coach = session.exec(select(Coach).where(Coach.token_hash == hash_token(token.strip()))).first()
+    # End the read transaction, as the API's current_coach does: on SQLite it holds the write
+    # lock, and the page may next parse an upload with this session idle.
+    session.commit()
+    return coach
 
 
 def set_session(response: Response, request: Request, token: str) -> None:

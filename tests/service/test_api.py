@@ -26,10 +26,34 @@ def test_health_reports_database_and_broker(api):
     assert r.json() == {"status": "ok", "database": "ok", "broker": "ok"}
 
 
-def test_openapi_docs_are_served(api):
-    assert api.client.get("/api/v1/docs").status_code == 200
+def test_openapi_docs_are_served_from_the_api_itself(api):
+    page = api.client.get("/api/v1/docs")
+    assert page.status_code == 200 and "<script>" not in page.text  # no inline script
+    assert "http:" not in page.text and "https:" not in page.text  # nothing from elsewhere
+    for asset in ("swagger-ui-bundle.js", "swagger-ui.css", "docs.js", "favicon.png"):
+        assert api.client.get(f"/api/v1/docs/{asset}").status_code == 200, asset
+    assert api.client.get("/api/v1/docs/secret.py").status_code == 404
     paths = api.client.get("/api/v1/openapi.json").json()["paths"]
     assert "/api/v1/golfers/{golfer_id}/swings" in paths
+
+
+OPERATIONS = {
+    "read_health", "create_coach", "read_current_coach", "create_golfer", "list_golfers",
+    "read_golfer", "update_golfer", "delete_golfer", "list_golfer_results",
+    "read_golfer_history", "upload_swing", "upload_swing_json", "list_swings", "read_swing",
+    "delete_swing", "list_swing_results", "create_job", "list_swing_jobs", "list_jobs",
+    "read_job", "cancel_job", "read_job_result",
+}  # fmt: skip
+
+
+def test_operations_have_short_stable_ids_and_one_content_type_each(api):
+    schema = api.client.get("/api/v1/openapi.json").json()
+    operations = [op for path in schema["paths"].values() for op in path.values()]
+    assert sorted(op["operationId"] for op in operations) == sorted(OPERATIONS)
+    for op in operations:
+        if "requestBody" in op:
+            assert len(op["requestBody"]["content"]) == 1, op["operationId"]
+        assert "401" in op["responses"] or op["operationId"] == "read_health"
 
 
 def test_coaches_need_the_admin_token(api):

@@ -1,6 +1,7 @@
-"""Property-based fuzzing of the whole API from its OpenAPI schema: the API answers as its
-schema says, with every schemathesis check (no 500, every status and body documented, schema-
-valid requests accepted, invalid ones refused, auth enforced, Allow headers right).
+"""Property-based fuzzing.  The whole API from its OpenAPI schema: it answers as its schema
+says, with every schemathesis check (no 500, every status and body documented, schema-valid
+requests accepted, invalid ones refused, auth enforced, Allow headers right).  And the CSV and
+JSON recording parsers through the upload routes on both databases (hypothesis, at the end).
 
 Schemathesis generates requests (valid and invalid bodies, parameters, multipart files) for
 every operation.  The app runs on the laptop defaults with one coach who owns golfer, swing
@@ -10,11 +11,16 @@ to a few dozen examples per operation to keep the suite fast.
 
 from __future__ import annotations
 
+import contextlib
+import json
 import tempfile
 from pathlib import Path
 
+import numpy as np
+import pytest
 import schemathesis
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 from schemathesis.core.failures import Failure
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
@@ -40,6 +46,7 @@ class Tokens:
 
     def set(self, case, token, _ctx):
         case.headers = {**(case.headers or {}), "Authorization": f"Bearer {token}"}
+
 
 # JSON Schema can say that a recording is a file or an object of number lists, not that its
 # time increases or that its club is 0.5-1.6 m long.  A schema-valid upload may therefore get a
@@ -79,3 +86,195 @@ def test_the_api_answers_as_its_schema_says(case):
     if response.status_code != 204:
         assert response.headers["content-type"][0].startswith("application/json")
         response.json()  # always JSON, errors included
+
+
+# -- hypothesis: the recording parsers through the upload routes, on both databases -------------
+# Each example starts from a real recording (the paper's G. M. Hunt, sampled every 10 ms) and
+# damages it the way files are damaged: cells, rows, columns, the time axis, the encoding, the
+# metadata.  Whatever arrives, the answer is 201 with a sound swing, or a 4xx that stored
+# nothing.
+
+NUMBERS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from(["1e400", "-1e999", "nan", "Infinity", "0x1p3", "1_0", "", " ", "+", "."]),
+    st.text(alphabet=st.characters(categories=["Nd"]), min_size=1, max_size=4),  # any digits
+    st.text(max_size=8),
+)
+TEXT = st.one_of(st.text(max_size=50), st.sampled_from(["\x00", "a\x00", "\ud800", "é", ""]))
+
+
+def _damage_csv(draw, text: str) -> str:
+    lines = text.splitlines()
+    header, rows = lines[0].split(","), [line.split(",") for line in lines[1:]]
+    for _ in range(draw(st.integers(1, 3))):
+        what = draw(
+            st.sampled_from(["cell", "row", "column", "header", "time", "blank", "many-columns"])
+        )
+        if what == "cell" and rows:
+            r = draw(st.integers(0, len(rows) - 1))
+            c = draw(st.integers(0, len(rows[r]) - 1)) if rows[r] else 0
+            rows[r][c : c + 1] = [draw(NUMBERS)]
+        elif what == "row" and rows:
+            r = draw(st.integers(0, len(rows) - 1))
+            action = draw(st.sampled_from(["drop", "repeat", "swap", "cut"]))
+            if action == "drop":
+                del rows[r]
+            elif action == "repeat":
+                rows.insert(r, list(rows[r]))
+            elif action == "swap" and r + 1 < len(rows):
+                rows[r], rows[r + 1] = rows[r + 1], rows[r]
+            else:
+                rows = rows[:r]
+        elif what == "column" and header:
+            c = draw(st.integers(0, len(header) - 1))
+            del header[c]
+            for row in rows:
+                del row[c : c + 1]
+        elif what == "header":
+            c = draw(st.integers(0, len(header)))
+            header.insert(c, draw(st.sampled_from([*header, "elbow_y", "t"]) | TEXT))
+        elif what == "time" and rows:
+            scale = draw(st.floats(1e-300, 1e300) | st.sampled_from([0.0, -1.0, 1e308]))
+            shift = draw(st.floats(-1e6, 1e6))
+            c = header.index("t") if "t" in header else 0
+            for row in rows:
+                with contextlib.suppress(ValueError, IndexError):  # a cell already damaged
+                    row[c] = repr(float(row[c]) * scale + shift)
+        elif what == "blank":
+            rows.insert(draw(st.integers(0, len(rows))), [])
+        elif what == "many-columns":
+            header += [f"x{i}" for i in range(draw(st.integers(1, 5_000)))]
+    newline = draw(st.sampled_from(["\n", "\r\n", "\r"]))
+    return newline.join([",".join(header), *(",".join(r) for r in rows)]) + newline
+
+
+@st.composite
+def csv_uploads(draw) -> dict:
+    text, meta = swing_csv(), {"date": draw(st.dates().map(str)), "club": "driver"}
+    if draw(st.booleans()):  # damaged; otherwise a good upload, which must be stored
+        text = _damage_csv(draw, text)
+        meta = draw(
+            st.dictionaries(st.sampled_from(["date", "club", "label", "other"]), TEXT, max_size=3)
+        )
+    encoding = draw(st.sampled_from(["utf-8"] * 6 + ["utf-8-sig", "utf-16", "latin-1"]))
+    content = text.encode(encoding, "replace")
+    if draw(st.integers(0, 9)) == 0:
+        content = draw(st.binary(max_size=2_000))
+    # Bytes, so that a lone surrogate arrives as the invalid UTF-8 a broken client would send.
+    data = {k: v.encode("utf-8", "surrogatepass") for k, v in meta.items()}
+    return {"files": {"file": ("s.csv", content)}, "data": data}
+
+
+JSON_VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=10),
+    lambda inner: (
+        st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=8), inner, max_size=5)
+    ),
+    max_leaves=20,
+)
+
+
+def _three_d(rec: dict) -> dict:
+    phi = 0.5
+    lab = lambda y, z: [[a, -b * np.sin(phi), b * np.cos(phi)] for a, b in zip(y, z)]  # noqa: E731
+    return {
+        "t": rec["t"],
+        "hub": [0.0, 0.0, 0.0],
+        "markers": {
+            "wrist": lab(rec["wrist_y"], rec["wrist_z"]),
+            "club": lab(rec["club_y"], rec["club_z"]),
+            "shoulder": lab(rec["shoulder_y"], rec["shoulder_z"]),
+        },
+    }
+
+
+def _damage_json(draw, obj):
+    """``obj`` with one value somewhere inside it replaced, deleted or scaled."""
+    if isinstance(obj, dict) and obj:
+        key = draw(st.sampled_from(sorted(obj)))
+        action = draw(st.sampled_from(["into", "replace", "delete", "add"]))
+        if action == "into":
+            return {**obj, key: _damage_json(draw, obj[key])}
+        if action == "replace":
+            return {**obj, key: draw(JSON_VALUES)}
+        if action == "delete":
+            return {k: v for k, v in obj.items() if k != key}
+        return {**obj, draw(st.text(max_size=8)): draw(JSON_VALUES)}
+    if isinstance(obj, list) and obj:
+        i = draw(st.integers(0, len(obj) - 1))
+        action = draw(st.sampled_from(["into", "replace", "delete", "scale"]))
+        if action == "into":
+            return [*obj[:i], _damage_json(draw, obj[i]), *obj[i + 1 :]]
+        if action == "replace":
+            return [*obj[:i], draw(JSON_VALUES), *obj[i + 1 :]]
+        if action == "delete":
+            return obj[:i] + obj[i + 1 :]
+        factor = draw(st.floats(-1e300, 1e300, allow_nan=False))
+        return [v * factor if isinstance(v, float) else v for v in obj]
+    return draw(JSON_VALUES)
+
+
+@st.composite
+def json_uploads(draw) -> bytes:
+    from sim.recording import Recording
+
+    rec = Recording.from_csv(swing_csv()).to_json()
+    body = {"recording": _three_d(rec) if draw(st.booleans()) else rec}
+    for key in ("date", "club", "label"):
+        if draw(st.booleans()):
+            body[key] = draw(st.dates().map(str) if key == "date" else TEXT)
+    for _ in range(draw(st.integers(0, 3))):
+        body = _damage_json(draw, body)
+    text = json.dumps(body)
+    if draw(st.integers(0, 4)) == 0:  # what json.dumps never writes
+        bad = draw(st.sampled_from(["NaN", "Infinity", "1e400", '"\\ud800"', "[" * 5000]))
+        at = draw(st.integers(0, len(text)))
+        text = text[:at] + bad + text[at:]
+    return text.encode("utf-8", "surrogatepass")
+
+
+@pytest.fixture
+def target(backend_api):
+    token = backend_api.coach("fuzz")
+    return backend_api, token, backend_api.golfer(token)["id"]
+
+
+def _check_answer(api: Api, token: str, r, before: dict) -> None:
+    assert r.status_code == 201 or 400 <= r.status_code < 500, (r.status_code, r.text[:500])
+    event(f"{r.status_code}")  # --hypothesis-show-statistics shows how many were stored
+    after = api.rows()
+    if r.status_code != 201:
+        assert r.json()["detail"] and after == before, r.text[:500]
+        return
+    assert after == {**before, "Swing": before["Swing"] + 1}
+    swing = r.json()
+    assert 0.1 <= swing["duration_s"] <= 1.5
+    stored = api.request("GET", f"/swings/{swing['id']}", token).json()
+    assert len(stored["recording"]["t"]) == swing["n_samples"]
+
+
+FUZZ = settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+
+
+@FUZZ
+@given(upload=csv_uploads())
+def test_csv_uploads_are_stored_whole_or_refused(target, upload):
+    api, token, golfer_id = target
+    before = api.rows()
+    r = api.request("POST", f"/golfers/{golfer_id}/swings", token, **upload)
+    _check_answer(api, token, r, before)
+
+
+@FUZZ
+@given(body=json_uploads(), path=st.sampled_from(["/swings/json", "/swings"]))
+def test_json_uploads_are_stored_whole_or_refused(target, body, path):
+    api, token, golfer_id = target
+    before = api.rows()
+    headers = {"content-type": "application/json"}
+    r = api.request("POST", f"/golfers/{golfer_id}{path}", token, content=body, headers=headers)
+    _check_answer(api, token, r, before)

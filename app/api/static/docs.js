@@ -6,6 +6,7 @@ window.ui = SwaggerUIBundle({
   dom_id: "#swagger-ui",
   layout: "BaseLayout",
   deepLinking: true,
+  displayOperationId: true, // the short ids a generated client names its functions by
   validatorUrl: null, // the default sends the schema to an outside validator
   presets: [SwaggerUIBundle.presets.apis, SwaggerUIBundle.SwaggerUIStandalonePreset],
 });

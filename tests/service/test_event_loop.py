@@ -1,0 +1,89 @@
+"""The event loop keeps serving while an upload is parsed (issue 8, item 1).
+
+A real uvicorn server runs the app in a thread of this process.  Parsing is made to wait, at a
+point inside sim's reader, until the test has had an answer from ``GET /api/v1/health``: the
+answer can only come if the parse runs off the event loop.  Had it run on the loop, the health
+request would wait for the parse and the parse for the health request; the wait is bounded,
+so that case fails instead of hanging.
+"""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import httpx
+import pytest
+import uvicorn
+
+from sim.recording import Recording
+from tests.browser.conftest import wait_for
+from tests.conftest import service_env, settings_from
+from tests.service.conftest import swing_csv
+
+BOUND = 120.0  # s: only the failing case ever waits this long
+
+
+@pytest.fixture
+def server(tmp_path):
+    from sqlmodel import Session
+
+    from app.db import get_engine
+    from app.main import create_app
+    from app.security import create_coach
+
+    settings = settings_from(service_env(tmp_path / "data"))
+    app = create_app(settings)
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    wait_for(lambda: server.started, what="uvicorn to start")
+    base = f"http://127.0.0.1:{server.servers[0].sockets[0].getsockname()[1]}"
+    with Session(get_engine(settings)) as s:
+        _, token = create_coach(s, "Loop")
+    h = {"Authorization": f"Bearer {token}"}
+    golfer = httpx.post(
+        f"{base}/api/v1/golfers", json={"name": "G", "height_m": 1.8, "mass_kg": 80}, headers=h
+    ).json()
+    yield base, token, golfer["id"]
+    server.should_exit = True
+    thread.join(timeout=10)
+
+
+def _upload(kind: str, base: str, token: str, golfer_id: int) -> httpx.Response:
+    h = {"Authorization": f"Bearer {token}"}
+    csv = swing_csv()
+    api = f"{base}/api/v1/golfers/{golfer_id}/swings"
+    if kind == "csv":
+        return httpx.post(api, files={"file": ("s.csv", csv)}, headers=h, timeout=BOUND)
+    if kind in ("json", "json-first-api"):
+        body = {"recording": Recording.from_csv(csv).to_json()}
+        url = api + "/json" if kind == "json" else api
+        return httpx.post(url, json=body, headers=h, timeout=BOUND)
+    with httpx.Client(base_url=base, timeout=BOUND) as c:  # the dashboard's form
+        c.post("/dashboard/login", data={"token": token, "next": "/dashboard/"})
+        return c.post(f"/dashboard/golfers/{golfer_id}/swings", files={"file": ("s.csv", csv)})
+
+
+@pytest.mark.parametrize("kind", ["csv", "json", "json-first-api", "dashboard"])
+def test_health_answers_while_an_upload_is_parsed(server, monkeypatch, kind):
+    base, token, golfer_id = server
+    parsing, answered = threading.Event(), threading.Event()
+    reader = "from_csv" if kind in ("csv", "dashboard") else "from_json"
+    original = getattr(Recording, reader).__func__
+
+    def held(cls, data):
+        parsing.set()
+        answered.wait(BOUND)
+        return original(cls, data)
+
+    monkeypatch.setattr(Recording, reader, classmethod(held))
+    with ThreadPoolExecutor(1) as pool:
+        upload = pool.submit(_upload, kind, base, token, golfer_id)
+        assert parsing.wait(BOUND), "the upload never reached the parser"
+        health = httpx.get(f"{base}/api/v1/health", timeout=BOUND)
+        during = not upload.done()
+        answered.set()
+        response = upload.result()
+    assert health.status_code == 200 and during, "the health answer waited for the parse"
+    assert response.status_code in (201, 303), response.text[:300]
