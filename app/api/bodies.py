@@ -25,6 +25,10 @@ from python_multipart.multipart import File
 
 from app.api.errors import invalid
 
+# The largest body read on a thread: json.loads and the CSV conversions hold the GIL, and at
+# this size they hold it a few milliseconds.  Larger JSON bodies are refused by every route
+# but the uploads, which read large bodies in a process of their own (app.api.uploads).
+THREAD_BYTES = 256 * 1024
 # The deepest body the API takes is a 3-D recording: {"recording": {"markers": {"wrist": [[x,
 # y, z], ...]}}}, five levels.  A recording object has at most seven columns (sim allows 256).
 MAX_DEPTH = 32

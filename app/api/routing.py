@@ -4,6 +4,8 @@
   would parse it with ``json.loads`` on the event loop, and answer a 500 for NaN or for a
   RecursionError.
 - A body of another media type gets a 415, instead of a 422 about a missing object.
+- A JSON body larger than ``THREAD_BYTES`` gets a 413: these bodies are a few hundred bytes,
+  and parsing a larger one would hold the GIL, and so the event loop, for longer.
 - A query parameter the operation does not take gets a 422: ``?limt=10`` is a typo, and
   ignoring it would hide the mistake.
 """
@@ -15,10 +17,11 @@ from typing import Any
 
 from fastapi import HTTPException, Request, Response, status
 from fastapi.dependencies.models import Dependant
+from fastapi.responses import JSONResponse
 from fastapi.routing import APIRoute
 from starlette.concurrency import run_in_threadpool
 
-from app.api.bodies import is_json, parse_json
+from app.api.bodies import THREAD_BYTES, is_json, parse_json
 from app.api.errors import invalid
 
 
@@ -66,6 +69,10 @@ class StrictRoute(APIRoute):
                 raise HTTPException(
                     status.HTTP_415_UNSUPPORTED_MEDIA_TYPE, "send the body as application/json"
                 )
+            if len(raw) > THREAD_BYTES:
+                msg = f"a body of this operation is at most {THREAD_BYTES} bytes"
+                problem = {"detail": [{"loc": ["body"], "msg": msg, "type": "too_large"}]}
+                return JSONResponse(problem, status.HTTP_413_CONTENT_TOO_LARGE)
             parsed = await run_in_threadpool(parse_json, raw)
             return await handle(_ParsedRequest(request, raw, parsed))
 

@@ -25,6 +25,7 @@ from app.api.deps import CeleryDep, Id, SessionDep
 from app.api.errors import owned, plain_errors
 from app.api.routes import jobs as jobs_api
 from app.api.routes import swings as swings_api
+from app.api.uploads import parse_upload
 from app.dashboard import data, views
 from app.dashboard.auth import JsonCoach, PageCoach, clear_session, coach_for_token, set_session
 from app.models import TERMINAL, Coach, Golfer, Swing
@@ -163,30 +164,27 @@ def golfer_page(
 async def upload_swing(
     golfer_id: Id, request: Request, coach: PageCoach, session: SessionDep
 ) -> Response:
-    # As in the API: the body is in memory, and parsing and storing it is thread-pool work.
-    raw = await request.body()
-    content_type = request.headers.get("content-type", "")
-    return await run_in_threadpool(_upload, request, coach, session, golfer_id, raw, content_type)
-
-
-def _upload(
-    request: Request, coach: Coach, session: SessionDep, golfer_id: int, raw: bytes, ctype: str
-) -> Response:
+    # As in the API: the upload is read off the event loop, then stored in the thread pool.
     try:
-        swing = swings_api.store_upload(session, coach, golfer_id, raw, ctype)
+        upload = await parse_upload(await request.body(), request.headers.get("content-type", ""))
     except (HTTPException, RequestValidationError) as exc:
-        if isinstance(exc, HTTPException) and exc.status_code == status.HTTP_404_NOT_FOUND:
-            raise
-        code = (
-            exc.status_code
-            if isinstance(exc, HTTPException)
-            else status.HTTP_422_UNPROCESSABLE_CONTENT
-        )
-        golfer = owned(session, Golfer, golfer_id, coach)
-        return _golfer_page(
-            request, coach, session, golfer, code, f"Upload rejected: {_error_text(exc)}"
-        )
+        return await run_in_threadpool(_rejected, request, coach, session, golfer_id, exc)
+    swing = await run_in_threadpool(swings_api.store_swing, session, coach, golfer_id, upload)
     return _see_other(f"/dashboard/swings/{swing.id}")
+
+
+def _rejected(
+    request: Request,
+    coach: Coach,
+    session: SessionDep,
+    golfer_id: int,
+    exc: HTTPException | RequestValidationError,
+) -> Response:
+    code = exc.status_code if isinstance(exc, HTTPException) else 422
+    golfer = owned(session, Golfer, golfer_id, coach)
+    return _golfer_page(
+        request, coach, session, golfer, code, f"Upload rejected: {_error_text(exc)}"
+    )
 
 
 def _swing_page(

@@ -112,9 +112,9 @@ def test_a_generated_client_runs_the_whole_flow(live_api, tmp_path, monkeypatch)
         GolferCreate,
         OptimizeJob,
         OptimizeJobFree,
-        SwingJSON,
-        SwingJSONRecording,
         UploadSwingBody,
+        UploadSwingJsonBody,
+        UploadSwingJsonBodyRecording,
         ValidationProblem,
     )
     from downswing_client.types import File
@@ -137,12 +137,13 @@ def test_a_generated_client_runs_the_whole_flow(live_api, tmp_path, monkeypatch)
     )
     swing = upload_swing.sync(golfer.id, client=c, body=upload)
     assert (swing.source, swing.date, swing.club) == ("csv", dt.date(2024, 5, 1), "driver")
-    recording = SwingJSONRecording.from_dict(Recording.from_csv(csv).to_json())
-    again = upload_swing_json.sync(golfer.id, client=c, body=SwingJSON(recording=recording))
-    assert again.source == "json" and again.n_samples == swing.n_samples
-    bad = upload_swing_json.sync(
-        golfer.id, client=c, body=SwingJSON(recording=SwingJSONRecording.from_dict({"t": [0]}))
+    recording = UploadSwingJsonBodyRecording.from_dict(Recording.from_csv(csv).to_json())
+    again = upload_swing_json.sync(
+        golfer.id, client=c, body=UploadSwingJsonBody(recording=recording, club="7-iron")
     )
+    assert again.source == "json" and again.n_samples == swing.n_samples
+    short = UploadSwingJsonBodyRecording.from_dict({"t": [0]})
+    bad = upload_swing_json.sync(golfer.id, client=c, body=UploadSwingJsonBody(recording=short))
     assert isinstance(bad, ValidationProblem) and bad.detail[0].loc[:2] == ["body", "recording"]
     assert [s.id for s in list_swings.sync(golfer.id, client=c)] == [swing.id, again.id]
 

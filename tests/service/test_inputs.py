@@ -185,7 +185,7 @@ def test_deeply_nested_json_is_422(coach, depth):
 
 def test_the_422_never_echoes_the_input(coach):
     api, token, _, _ = coach
-    huge = "x" * 100_000
+    huge = "x" * 60_000
     answer = refused(
         api, "POST", "/golfers", token, json={"name": huge, "height_m": 1.8, "mass_kg": 80}
     )
@@ -391,3 +391,63 @@ def test_unknown_query_parameters_and_other_media_types_are_refused(coach):
         "PUT", f"{API}/golfers/{golfer_id}", headers={"Authorization": f"Bearer {token}"}
     )
     assert r.status_code == 405 and r.headers["allow"] == "DELETE, GET, PATCH"
+
+
+# -- item 1: a large body is read in a reader process, with the same answers ---------------------
+def test_large_uploads_are_read_in_a_process_with_the_same_answers(coach):
+    from app.api.bodies import THREAD_BYTES
+    from sim.presets import preset
+    from sim.synth import synthesize
+
+    api, token, golfer_id, _ = coach
+    model, params = preset("gmh")
+    rec = synthesize(model, params, noise_mm=2.0, shoulder=True, dt=1e-4)  # a 10 kHz camera
+    text = rec.to_csv()
+    assert len(text) > THREAD_BYTES
+    s = api.upload_csv(token, golfer_id, text, label="10 kHz")
+    assert (s["n_samples"], s["label"]) == (rec.n, "10 kHz")
+    body = {"recording": rec.to_json(), "club": "driver"}
+    r = api.request("POST", f"/golfers/{golfer_id}/swings/json", token, json=body)
+    assert r.status_code == 201 and r.json()["club"] == "driver", r.text[:300]
+    lines = text.splitlines()
+    lines[2000] = lines[2000].replace(",", ",x", 1)
+    answer = refused(
+        api,
+        "POST",
+        f"/golfers/{golfer_id}/swings",
+        token,
+        files={"file": ("s.csv", "\n".join(lines))},
+    )
+    assert answer["detail"][0]["row"] == 2000 and answer["detail"][0]["loc"][:3] == [
+        "body",
+        "file",
+        2000,
+    ]
+    answer = refused(
+        api,
+        "POST",
+        f"/golfers/{golfer_id}/swings/json",
+        token,
+        content=b"{" + b'"a": 1, ' * 40_000 + b'"b": 2}',
+        headers={"content-type": "application/json"},
+    )
+    assert answer["status"] == 422 and "keys" in answer["detail"][0]["msg"]
+    answer = refused(
+        api,
+        "POST",
+        f"/golfers/{golfer_id}/swings/json",
+        token,
+        content=text.encode(),
+        headers={"content-type": "text/csv"},
+    )
+    assert answer["status"] == 415
+    # The other JSON operations take small bodies only.
+    answer = refused(
+        api,
+        "POST",
+        "/golfers",
+        token,
+        content=b" " * (THREAD_BYTES + 1) + b"{}",
+        headers={"content-type": "application/json"},
+    )
+    assert answer["status"] == 413

@@ -6,134 +6,38 @@ import datetime as dt
 from typing import Any
 
 from fastapi import APIRouter, HTTPException, Query, Request, status
-from pydantic import TypeAdapter, ValidationError
 from sqlmodel import Session, col, select
 from starlette.concurrency import run_in_threadpool
 
 from app import arrays
-from app.api.bodies import FilePart, is_json, parse_json, parse_multipart
 from app.api.deps import CeleryDep, CoachDep, Id, Limit, Offset, SessionDep
-from app.api.errors import answers, from_pydantic, invalid, owned
+from app.api.errors import answers, owned
 from app.api.present import results_where, swing_detail
 from app.api.routing import StrictRoute
+from app.api.uploads import CSV_FORM, Upload, parse_upload
 from app.jobs import send_job
 from app.models import Coach, Golfer, Job, JobStatus, Result, Swing
-from app.schemas import (
-    Club,
-    JobCreate,
-    JobPublic,
-    Label,
-    ResultPublic,
-    SwingDetail,
-    SwingJSON,
-    SwingMeta,
-    SwingPublic,
-)
+from app.schemas import JobCreate, JobPublic, ResultPublic, SwingDetail, SwingJSON, SwingPublic
 
 router = APIRouter(tags=["swings"], route_class=StrictRoute)
 
-_FORM_FIELDS = ("file", "date", "club", "label")
-_CSV_FORM = {
-    "type": "object",
-    "required": ["file"],
-    "additionalProperties": False,
-    "properties": {
-        "file": {
-            "type": "string",
-            "format": "binary",
-            "description": "UTF-8 CSV: columns t,wrist_y,wrist_z,club_y,club_z"
-            "[,shoulder_y,shoulder_z] in any order, SI units",
-        },
-        "date": {"type": "string", "format": "date", "description": "day of the session"},
-        "club": TypeAdapter(Club).json_schema(),
-        "label": TypeAdapter(Label).json_schema(),
-    },
-}
 _UPLOAD_DOC = {
     "requestBody": {
         "required": True,
-        "content": {"multipart/form-data": {"schema": _CSV_FORM}},
+        "content": {"multipart/form-data": {"schema": CSV_FORM}},
     }
 }
-
-
-def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
-    form = parse_multipart(raw, content_type)
-    upload = form.pop("file", None)
-    if not isinstance(upload, FilePart):
-        raise invalid(
-            ("body", "file"), "a CSV file is required in the multipart field 'file'", "missing"
-        )
-    unknown = sorted(set(form) - set(_FORM_FIELDS))
-    if unknown:
-        raise invalid(
-            ("body", unknown[0]), f"unknown form field; expected {', '.join(_FORM_FIELDS)}"
-        )
-    try:
-        text = upload.content.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise invalid(
-            ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
-        ) from exc
-    for name, value in form.items():
-        if isinstance(value, FilePart):
-            raise invalid(("body", name), "a text field, not a file")
-    # A form's blank field (an HTML date input left empty posts "date=") means "not given":
-    # the default applies, as when the field is left out.
-    try:
-        meta = SwingMeta.model_validate({k: v for k, v in form.items() if str(v).strip()})
-    except ValidationError as exc:
-        raise from_pydantic(exc) from exc
-    return text, meta
-
-
-def _recording(parse: Any, loc: tuple[str, ...]) -> Any:
-    """``parse()``'s Recording, or a 422 naming the row and column at fault."""
-    from sim.recording import RecordingError
-
-    try:
-        return parse()
-    except RecordingError as exc:
-        where = loc + tuple(x for x in (exc.row, exc.field) if x is not None)
-        raise invalid(where, str(exc), "recording", row=exc.row, field=exc.field) from exc
-    except (ValueError, TypeError, KeyError, IndexError) as exc:
-        # A shape sim did not foresee: still the upload's fault, and still a 4xx.
-        raise invalid(
-            loc, f"not a valid recording: {exc}", "recording", row=None, field=None
-        ) from exc
-
-
-def _store_json(session: Session, coach: Coach, golfer_id: int, body: SwingJSON) -> Swing:
-    from sim.recording import Recording
-
-    recording = _recording(lambda: Recording.from_json(body.recording), ("body", "recording"))
-    meta = SwingMeta.model_validate(body.model_dump(exclude={"recording"}))
-    return _store_swing(session, coach, golfer_id, recording, meta, "json")
-
-
-def store_upload(
-    session: Session, coach: Coach, golfer_id: int, raw: bytes, content_type: str
-) -> Swing:
-    """Read a multipart CSV (or, for clients of the first API, a JSON) upload and store it:
-    CPU and database work, for the thread pool."""
-    from sim.recording import Recording
-
-    media = content_type.split(";")[0].strip().lower()
-    if media == "multipart/form-data":
-        text, meta = _read_csv_form(raw, content_type)
-        recording = _recording(lambda: Recording.from_csv(text), ("body", "file"))
-        return _store_swing(session, coach, golfer_id, recording, meta, "csv")
-    if is_json(content_type):
-        try:
-            body = SwingJSON.model_validate(parse_json(raw))
-        except ValidationError as exc:
-            raise from_pydantic(exc) from exc
-        return _store_json(session, coach, golfer_id, body)
-    raise HTTPException(
-        status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
-        "send multipart/form-data with a CSV in the field 'file' "
-        "(a JSON recording goes to .../swings/json)",
-    )
+# Without a title, generated clients name both bodies after their operations.
+_JSON_UPLOAD_DOC = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "application/json": {
+                "schema": {k: v for k, v in SwingJSON.model_json_schema().items() if k != "title"}
+            }
+        },
+    }
+}
 
 
 @router.post(
@@ -148,11 +52,9 @@ def store_upload(
 async def upload_swing(
     golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep
 ) -> Swing:
-    # The body is in memory already (BodySizeLimit); parsing and storing it is CPU and
-    # database work, done in the thread pool so that the event loop serves other requests.
-    raw = await request.body()
-    content_type = request.headers.get("content-type", "")
-    return await run_in_threadpool(store_upload, session, coach, golfer_id, raw, content_type)
+    # Clients of the first API sent JSON here too: still read, but documented at .../json.
+    upload = await parse_upload(await request.body(), request.headers.get("content-type", ""))
+    return await run_in_threadpool(store_swing, session, coach, golfer_id, upload)
 
 
 @router.post(
@@ -160,19 +62,23 @@ async def upload_swing(
     operation_id="upload_swing_json",
     status_code=status.HTTP_201_CREATED,
     response_model=SwingPublic,
+    openapi_extra=_JSON_UPLOAD_DOC,
     responses=answers(401, 404, 413, 415, 422, 503),
     summary="Upload a recording as JSON (sim's 2-D or 3-D form) with date, club and label",
 )
-def upload_swing_json(
-    golfer_id: Id, body: SwingJSON, coach: CoachDep, session: SessionDep
+async def upload_swing_json(
+    golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep
 ) -> Swing:
-    return _store_json(session, coach, golfer_id, body)
+    # The body is read by app.api.uploads (a large one in a reader process), not by FastAPI.
+    raw = await request.body()
+    upload = await parse_upload(raw, request.headers.get("content-type", ""), json_only=True)
+    return await run_in_threadpool(store_swing, session, coach, golfer_id, upload)
 
 
-def _store_swing(
-    session: Session, coach: Coach, golfer_id: int, recording: Any, meta: SwingMeta, source: str
-) -> Swing:
+def store_swing(session: Session, coach: Coach, golfer_id: int, upload: Upload) -> Swing:
+    """Store a read upload as a swing of the coach's golfer (404 for anyone else's)."""
     golfer = owned(session, Golfer, golfer_id, coach)
+    recording, meta = upload.recording, upload.meta
     samples = {"t": recording.t, "wrist": recording.wrist, "club": recording.club}
     if recording.shoulder is not None:
         samples["shoulder"] = recording.shoulder
@@ -183,7 +89,7 @@ def _store_swing(
         recorded_on=meta.date or dt.date.today(),
         club=meta.club,
         label=meta.label,
-        source=source,
+        source=upload.source,
         n_samples=len(recording.t),
         duration_s=float(recording.t[-1] - recording.t[0]),
         has_shoulder=recording.shoulder is not None,

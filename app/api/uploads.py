@@ -1,0 +1,174 @@
+"""Reading an upload: a multipart CSV form or a JSON body, to a Recording and its metadata.
+
+Every step is linear in the body's size, and none runs on the event loop.  A thread is not
+enough for a large body, though: ``json.loads``, ``str.split`` and numpy's conversions are
+single C calls that hold the GIL throughout, so a 5 MB body parsed in a thread would still
+stall the loop for a tenth of a second or more.  Bodies up to ``THREAD_BYTES`` (a few ms of
+such work) are read in the thread pool; larger ones in a process of their own, which returns
+the finished Recording.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import multiprocessing
+import threading
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any
+
+from fastapi import HTTPException, status
+from fastapi.exceptions import RequestValidationError
+from pydantic import TypeAdapter, ValidationError
+from starlette.concurrency import run_in_threadpool
+
+from app.api.bodies import THREAD_BYTES, FilePart, is_json, parse_json, parse_multipart
+from app.api.errors import from_pydantic, invalid, plain_errors
+from app.schemas import Club, Label, SwingJSON, SwingMeta
+
+FORM_FIELDS = ("file", "date", "club", "label")
+CSV_FORM = {
+    "type": "object",
+    "required": ["file"],
+    "additionalProperties": False,
+    "properties": {
+        "file": {
+            "type": "string",
+            "format": "binary",
+            "description": "UTF-8 CSV: columns t,wrist_y,wrist_z,club_y,club_z"
+            "[,shoulder_y,shoulder_z] in any order, SI units",
+        },
+        "date": {"type": "string", "format": "date", "description": "day of the session"},
+        "club": TypeAdapter(Club).json_schema(),
+        "label": TypeAdapter(Label).json_schema(),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Upload:
+    recording: Any  # sim.recording.Recording
+    meta: SwingMeta
+    source: str  # "csv" or "json"
+
+
+def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
+    form = parse_multipart(raw, content_type)
+    upload = form.pop("file", None)
+    if not isinstance(upload, FilePart):
+        raise invalid(
+            ("body", "file"), "a CSV file is required in the multipart field 'file'", "missing"
+        )
+    unknown = sorted(set(form) - set(FORM_FIELDS))
+    if unknown:
+        raise invalid(
+            ("body", unknown[0]), f"unknown form field; expected {', '.join(FORM_FIELDS)}"
+        )
+    try:
+        text = upload.content.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise invalid(
+            ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
+        ) from exc
+    for name, value in form.items():
+        if isinstance(value, FilePart):
+            raise invalid(("body", name), "a text field, not a file")
+    # A form's blank field (an HTML date input left empty posts "date=") means "not given":
+    # the default applies, as when the field is left out.
+    try:
+        meta = SwingMeta.model_validate({k: v for k, v in form.items() if str(v).strip()})
+    except ValidationError as exc:
+        raise from_pydantic(exc) from exc
+    return text, meta
+
+
+def _recording(parse: Callable[[], Any], loc: tuple[str, ...]) -> Any:
+    """``parse()``'s Recording, or a 422 naming the row and column at fault."""
+    from sim.recording import RecordingError
+
+    try:
+        return parse()
+    except RecordingError as exc:
+        where = loc + tuple(x for x in (exc.row, exc.field) if x is not None)
+        raise invalid(where, str(exc), "recording", row=exc.row, field=exc.field) from exc
+    except (ValueError, TypeError, KeyError, IndexError) as exc:
+        # A shape sim did not foresee: still the upload's fault, and still a 4xx.
+        raise invalid(
+            loc, f"not a valid recording: {exc}", "recording", row=None, field=None
+        ) from exc
+
+
+def read_upload(raw: bytes, content_type: str, json_only: bool = False) -> Upload:
+    """The upload in ``raw``: a multipart CSV form (unless ``json_only``) or a JSON body."""
+    from sim.recording import Recording
+
+    media = content_type.split(";")[0].strip().lower()
+    if media == "multipart/form-data" and not json_only:
+        text, meta = _read_csv_form(raw, content_type)
+        return Upload(_recording(lambda: Recording.from_csv(text), ("body", "file")), meta, "csv")
+    if is_json(content_type):
+        try:
+            body = SwingJSON.model_validate(parse_json(raw))
+        except ValidationError as exc:
+            raise from_pydantic(exc) from exc
+        recording = _recording(lambda: Recording.from_json(body.recording), ("body", "recording"))
+        meta = SwingMeta.model_validate(body.model_dump(exclude={"recording"}))
+        return Upload(recording, meta, "json")
+    if json_only:
+        raise HTTPException(status.HTTP_415_UNSUPPORTED_MEDIA_TYPE, "send application/json")
+    raise HTTPException(
+        status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
+        "send multipart/form-data with a CSV in the field 'file' "
+        "(a JSON recording goes to .../swings/json)",
+    )
+
+
+def _read_in_child(raw: bytes, content_type: str, json_only: bool) -> tuple[Any, ...]:
+    """:func:`read_upload` with its refusals as plain data (they cross a process boundary)."""
+    try:
+        return ("ok", read_upload(raw, content_type, json_only))
+    except RequestValidationError as exc:
+        return ("invalid", plain_errors(exc.errors()))
+    except HTTPException as exc:
+        return ("http", exc.status_code, exc.detail)
+
+
+_pool: ProcessPoolExecutor | None = None
+_pool_lock = threading.Lock()
+
+
+def _readers() -> ProcessPoolExecutor:
+    global _pool
+    with _pool_lock:
+        if _pool is None:
+            # spawn, not fork: the API process has threads (the thread pool, uvicorn's).
+            _pool = ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"))
+        return _pool
+
+
+async def parse_upload(raw: bytes, content_type: str, json_only: bool = False) -> Upload:
+    """Read the upload off the event loop: a small body in the thread pool, a large one in
+    a reader process."""
+    if len(raw) <= THREAD_BYTES:
+        return await run_in_threadpool(read_upload, raw, content_type, json_only)
+    global _pool
+    try:
+        pool = _readers()
+        outcome = await asyncio.wrap_future(
+            pool.submit(_read_in_child, raw, content_type, json_only)
+        )
+    except BrokenProcessPool:
+        with _pool_lock:
+            _pool = None  # a reader died (killed, out of memory): the next upload starts anew
+        raise HTTPException(
+            status.HTTP_503_SERVICE_UNAVAILABLE,
+            "the upload reader stopped; retry",
+            headers={"Retry-After": "2"},
+        ) from None
+    if outcome[0] == "invalid":
+        raise RequestValidationError(outcome[1])
+    if outcome[0] == "http":
+        raise HTTPException(outcome[1], outcome[2])
+    return outcome[1]
