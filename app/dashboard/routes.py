@@ -8,7 +8,6 @@ bounds, and a missing or invalid one gets a 404 or 422 page.
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Coroutine
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,7 @@ from fastapi.routing import APIRoute
 from fastapi.templating import Jinja2Templates
 from starlette.concurrency import run_in_threadpool
 
-from app.api.deps import CeleryDep, Id, SessionDep
+from app.api.deps import CeleryDep, Id, SessionDep, SettingsDep
 from app.api.errors import owned, plain_errors
 from app.api.routes import jobs as jobs_api
 from app.api.routes import swings as swings_api
@@ -30,6 +29,7 @@ from app.dashboard import data, views
 from app.dashboard.auth import JsonCoach, PageCoach, clear_session, coach_for_token, set_session
 from app.models import TERMINAL, Coach, Golfer, Swing
 from app.schemas import FitJob, JobPublic, OptimizeJob
+from app.viewer import grants
 
 HERE = Path(__file__).parent
 templates = Jinja2Templates(directory=HERE / "templates")
@@ -60,7 +60,6 @@ class PageRoute(APIRoute):
 
 router = APIRouter(prefix="/dashboard", include_in_schema=False, route_class=PageRoute)
 STATIC = {p.name: p for p in (HERE / "static").iterdir() if p.is_file()}  # the only files served
-_viewer_lock = threading.Lock()
 
 
 def _render(request: Request, name: str, status_code: int = 200, **context: Any) -> HTMLResponse:
@@ -266,18 +265,10 @@ def job_progress(job_id: Id, coach: JsonCoach, session: SessionDep) -> JSONRespo
 
 
 @router.get("/swings/{swing_id}/view")
-def view_3d(swing_id: Id, request: Request, coach: PageCoach, session: SessionDep) -> Response:
-    """Authorise this coach for this swing's 3-D view and send him there with a fresh token."""
+def view_3d(
+    swing_id: Id, request: Request, coach: PageCoach, session: SessionDep, settings: SettingsDep
+) -> Response:
+    """Send the coach to this swing's 3-D view with a signed grant for it (his swing only)."""
     owned(session, Swing, swing_id, coach)
-    return _see_other(_viewer(request).url_for(swing_id))
-
-
-def _viewer(request: Request):
-    """The app's viewer; started on first use when ``downswing serve`` did not start one."""
-    from app.viewer import start_viewer
-
-    state = request.app.state
-    with _viewer_lock:
-        if getattr(state, "viewer", None) is None:
-            state.viewer = start_viewer(state.settings)
-        return state.viewer
+    token = grants.issue(settings, coach.id, swing_id)
+    return _see_other(grants.link(settings, token, request.url.hostname))

@@ -1,6 +1,6 @@
 """The API docs page in headless Chromium: it renders every operation from this server alone,
-under a Content-Security-Policy that allows nothing but the page's own origin (and data: images,
-which Swagger UI draws its icons with)."""
+under the app's Content-Security-Policy, which allows nothing but the page's own origin (and
+data: images, which Swagger UI draws its icons with)."""
 
 from __future__ import annotations
 
@@ -10,14 +10,9 @@ from urllib.parse import urlparse
 import pytest
 import uvicorn
 
+from app.web_security import CSP
 from tests.browser.conftest import wait_for
 from tests.conftest import service_env, settings_from
-
-CSP = (
-    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
-    "connect-src 'self'; font-src 'self'; object-src 'none'; base-uri 'none'; "
-    "frame-ancestors 'none'"
-)
 
 
 @pytest.fixture(scope="module")
@@ -41,8 +36,7 @@ def test_docs_render_every_operation_offline_under_a_strict_csp(page, api_base, 
         if urlparse(r.request.url).hostname != "127.0.0.1":
             outside.append(r.request.url)  # the machine is offline: nothing may be asked for
             return r.abort()
-        response = r.fetch()
-        r.fulfill(response=response, headers={**response.headers, "content-security-policy": CSP})
+        return r.continue_()
 
     page.route("**/*", route)
     page.add_init_script(
@@ -52,7 +46,7 @@ def test_docs_render_every_operation_offline_under_a_strict_csp(page, api_base, 
     )
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
-    page.goto(f"{api_base}/api/v1/docs")
+    assert page.goto(f"{api_base}/api/v1/docs").headers["content-security-policy"] == CSP
     schema = page.request.get(f"{api_base}/api/v1/openapi.json").json()
     ids = {op["operationId"] for path in schema["paths"].values() for op in path.values()}
     wait_for(lambda: page.locator(".opblock").count() == len(ids), what="the operations list")
