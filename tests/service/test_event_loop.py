@@ -60,7 +60,8 @@ def _upload(kind: str, base: str, token: str, golfer_id: int) -> httpx.Response:
         body = {"recording": Recording.from_csv(csv).to_json()}
         url = api + "/json" if kind == "json" else api
         return httpx.post(url, json=body, headers=h, timeout=BOUND)
-    with httpx.Client(base_url=base, timeout=BOUND) as c:  # the dashboard's form
+    # The dashboard's form, posted from the dashboard's own page.
+    with httpx.Client(base_url=base, timeout=BOUND, headers={"Origin": base}) as c:
         c.post("/dashboard/login", data={"token": token, "next": "/dashboard/"})
         return c.post(f"/dashboard/golfers/{golfer_id}/swings", files={"file": ("s.csv", csv)})
 

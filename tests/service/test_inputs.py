@@ -232,9 +232,15 @@ def test_control_characters_in_text_fields_are_422_on_both_databases(coach):
 
 
 # -- item 7: dashboard ids have the API's bounds --------------------------------------------------
+OWN = {"Origin": "http://testserver"}  # the dashboard's own origin under TestClient
+
+
 def login(api: Api, token: str) -> None:
     r = api.client.post(
-        "/dashboard/login", data={"token": token, "next": "/dashboard/"}, follow_redirects=False
+        "/dashboard/login",
+        data={"token": token, "next": "/dashboard/"},
+        headers=OWN,
+        follow_redirects=False,
     )
     assert r.status_code == 303, r.text
 
@@ -260,7 +266,7 @@ def test_dashboard_ids_answer_a_404_or_422_page_never_a_500(coach, id_):
         (f"/dashboard/swings/{id_}/jobs", {"data": {"kind": "fit"}}),
     ]
     for path, kw in posts:
-        r = api.client.post(path, follow_redirects=False, **kw)
+        r = api.client.post(path, follow_redirects=False, headers=OWN, **kw)
         assert r.status_code in (404, 422) and 'id="problem"' in r.text, (path, r.text[:300])
     assert api.rows() == before
 
