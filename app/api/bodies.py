@@ -1,8 +1,8 @@
 """Request bodies, read strictly and off the event loop.
 
 The body itself is already in memory (``app.middleware.BodySizeLimit`` buffered it); what is
-left is CPU work linear in its size, which runs in the thread pool so that one large upload
-never holds up the other requests.
+left is CPU work linear in its size, which callers run in the thread pool, or for a large
+upload in a reader process (``app.api.uploads``), so that it never holds up other requests.
 
 JSON is stricter than Python's ``json`` module: no ``NaN`` or ``Infinity`` (not JSON at all),
 no number that overflows a float (``1e400``), no lone surrogate (``"\\ud800"``, which no UTF-8
