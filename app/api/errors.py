@@ -12,6 +12,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, Field, ValidationError
 from sqlmodel import Session, SQLModel
+from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import compile_path
 
@@ -102,7 +103,8 @@ async def _http_error(request: Request, exc: StarletteHTTPException) -> Response
     # Starlette's Allow names the methods of the first route on the path, but each method of
     # a path is a route of its own here: Allow names the methods the schema lists for it.
     headers = dict(exc.headers or {})
-    for template, operations in request.app.openapi()["paths"].items():
+    schema = await run_in_threadpool(request.app.openapi)  # built once, on first use: CPU work
+    for template, operations in schema["paths"].items():
         if compile_path(template)[0].match(request.url.path):
             headers["Allow"] = ", ".join(sorted(m.upper() for m in operations))
     return JSONResponse({"detail": exc.detail}, exc.status_code, headers=headers)

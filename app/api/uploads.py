@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import asyncio
 import multiprocessing
+import os
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -135,6 +137,17 @@ def _read_in_child(raw: bytes, content_type: str, json_only: bool) -> tuple[Any,
         return ("http", exc.status_code, exc.detail)
 
 
+def _watch_the_api(api_pid: int) -> None:
+    """A reader's initializer: it exits once the API process is gone, however that died."""
+
+    def watch() -> None:
+        while os.getppid() == api_pid:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="watch-the-api", daemon=True).start()
+
+
 _pool: ProcessPoolExecutor | None = None
 _pool_lock = threading.Lock()
 
@@ -144,7 +157,12 @@ def _readers() -> ProcessPoolExecutor:
     with _pool_lock:
         if _pool is None:
             # spawn, not fork: the API process has threads (the thread pool, uvicorn's).
-            _pool = ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"))
+            _pool = ProcessPoolExecutor(
+                2,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=_watch_the_api,
+                initargs=(os.getpid(),),
+            )
         return _pool
 
 

@@ -16,6 +16,7 @@ import pkgutil
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
@@ -28,8 +29,9 @@ from tests.service.test_cli import _free_port
 GENERATOR = Path(sys.executable).with_name("openapi-python-client")
 
 
-@pytest.fixture
-def live_api(tmp_path, start_worker):
+@contextmanager
+def live_server(tmp_path: Path):
+    """``uvicorn --factory app.main:create_app`` on a free loopback port, until it answers."""
     port = _free_port()
     env = service_env(tmp_path / "data")
     log = open(tmp_path / "uvicorn.log", "wb")
@@ -53,12 +55,19 @@ def live_api(tmp_path, start_worker):
                 pass
             assert time.monotonic() < deadline, (tmp_path / "uvicorn.log").read_text()
             time.sleep(0.2)
-        start_worker(env)
-        yield base, env
+        yield base, env, proc
     finally:
-        proc.terminate()
+        if proc.poll() is None:
+            proc.terminate()
         proc.wait(30)
         log.close()
+
+
+@pytest.fixture
+def live_api(tmp_path, start_worker):
+    with live_server(tmp_path) as (base, env, _):
+        start_worker(env)
+        yield base, env
 
 
 def generate(base: str, out: Path) -> str:

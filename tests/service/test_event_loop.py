@@ -1,4 +1,5 @@
-"""The event loop keeps serving while an upload is parsed (issue 8, item 1).
+"""The event loop keeps serving while an upload is parsed (issue 8, item 1), and the reader
+processes that take large uploads never outlive the API.
 
 A real uvicorn server runs the app in a thread of this process.  Parsing is made to wait, at a
 point inside sim's reader, until the test has had an answer from ``GET /api/v1/health``: the
@@ -9,6 +10,8 @@ so that case fails instead of hanging.
 
 from __future__ import annotations
 
+import os
+import signal
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
@@ -88,3 +91,49 @@ def test_health_answers_while_an_upload_is_parsed(server, monkeypatch, kind):
         response = upload.result()
     assert health.status_code == 200 and during, "the health answer waited for the parse"
     assert response.status_code in (201, 303), response.text[:300]
+
+
+def _children(pid: int) -> set[int]:
+    kids = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue  # gone meanwhile
+            if int(fields[1]) == pid and fields[0] != "Z":
+                kids.add(int(entry))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_large_uploads_are_read_in_processes_that_die_with_the_api(tmp_path):
+    """A large body goes to a reader process; however the API dies, its readers follow it."""
+    from sim.presets import preset
+    from sim.synth import synthesize
+    from tests.service.test_client import live_server
+
+    with live_server(tmp_path) as (base, env, proc):
+        h = {"Authorization": f"Bearer {env['DOWNSWING_ADMIN_TOKEN']}"}
+        token = httpx.post(f"{base}/api/v1/coaches", json={"name": "R"}, headers=h).json()["token"]
+        h = {"Authorization": f"Bearer {token}"}
+        body = {"name": "G", "height_m": 1.8, "mass_kg": 80}
+        golfer = httpx.post(f"{base}/api/v1/golfers", json=body, headers=h).json()
+        model, params = preset("gmh")
+        text = synthesize(model, params, dt=1e-4, shoulder=True).to_csv()  # 330 kB
+        url = f"{base}/api/v1/golfers/{golfer['id']}/swings"
+        r = httpx.post(url, files={"file": ("s.csv", text)}, headers=h, timeout=BOUND)
+        assert r.status_code == 201, r.text
+        readers = _children(proc.pid)
+        assert readers, "the large upload was not read in a process"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+        wait_for(lambda: not any(map(_alive, readers)), timeout=30, what="the readers to exit")
