@@ -242,11 +242,11 @@ def test_error_payload_is_plain_python():
         "\u0967",  # Devanagari 1
         "1_000",
         "0x10",
-        "",
         "1.0.0",
     ],
 )
 def test_csv_numbers_are_ascii_decimals(value):
+    """(An empty cell is a gap, not a bad number: tests/test_capture.py.)"""
     text = edit_csv(swing(), 4, "club_y", value)
     err = raises(lambda: Recording.from_csv(text), 4, "club_y")
     assert "is not a number" in str(err)
