@@ -13,9 +13,8 @@ header, which no other site can make a browser send.
 Headers, on every response: a Content-Security-Policy that lets the dashboard load scripts,
 styles, images and connections from its own origin only and be framed by no one, plus
 ``X-Frame-Options: DENY`` for older browsers, ``X-Content-Type-Options: nosniff`` and
-``Referrer-Policy: same-origin``.  The API docs page (Swagger UI) starts itself with an inline
-script and draws inline styles and data: images, so its path gets a policy that allows those,
-and still nothing from another origin.
+``Referrer-Policy: same-origin``.  The API docs page (Swagger UI, ``app.api.docs``) lives under
+the same policy: its scripts and styles are files of this origin, its icons data: images.
 """
 
 from __future__ import annotations
@@ -33,11 +32,6 @@ PROTECTED_PREFIX = "/dashboard"
 CSP = (
     "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
     "connect-src 'self'; font-src 'self'; object-src 'none'; base-uri 'none'; "
-    "form-action 'self'; frame-ancestors 'none'"
-)
-DOCS_CSP = (
-    "default-src 'self'; script-src 'self' 'unsafe-inline'; style-src 'self' 'unsafe-inline'; "
-    "img-src 'self' data:; connect-src 'self'; object-src 'none'; base-uri 'none'; "
     "form-action 'self'; frame-ancestors 'none'"
 )
 HEADERS = (
@@ -79,16 +73,15 @@ def cross_site_reason(scope: Scope) -> str | None:
 class WebSecurity:
     """Pure ASGI middleware: refuses cross-site dashboard writes, adds the security headers."""
 
-    def __init__(self, app: ASGIApp, docs_path: str) -> None:
+    def __init__(self, app: ASGIApp) -> None:
         self.app = app
-        self.docs_path = docs_path
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
         path: str = scope["path"]
-        policy = (DOCS_CSP if path.startswith(self.docs_path) else CSP).encode()
+        policy = CSP.encode()
 
         async def send_with_headers(message: Message) -> None:
             if message["type"] == "http.response.start":

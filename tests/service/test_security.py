@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from app.models import Job, Swing
-from app.web_security import CSP, DOCS_CSP
+from app.web_security import CSP
 from tests.service.conftest import Api, swing_csv
 from tests.service.test_api import count
 
@@ -113,14 +113,14 @@ def test_security_headers_on_every_response(api, path):
     assert policy["frame-ancestors"] == "'none'" and policy["object-src"] == "'none'"
 
 
-def test_the_api_docs_page_has_its_own_policy_still_of_this_origin_only(api):
-    r = api.client.get("/api/v1/docs")
-    assert r.status_code == 200
-    assert r.headers["content-security-policy"] == DOCS_CSP
-    assert r.headers["x-frame-options"] == "DENY"
-    for directive in DOCS_CSP.split(";"):
-        sources = directive.split()[1:]
-        assert all(s.startswith("'") or s == "data:" for s in sources), directive
+def test_the_api_docs_page_has_the_same_policy_of_this_origin_only(api):
+    # Its scripts and styles are files of this origin (no inline script), its icons data: images.
+    for path in ("/api/v1/docs", "/api/v1/docs/docs.js", "/api/v1/docs/swagger-ui.css"):
+        r = api.client.get(path)
+        assert r.status_code == 200
+        assert r.headers["content-security-policy"] == CSP
+        assert r.headers["x-frame-options"] == "DENY"
+    assert "unsafe-inline" not in CSP
 
 
 def test_root_redirects_to_the_dashboard(api):

@@ -3,147 +3,82 @@
 from __future__ import annotations
 
 import datetime as dt
-import json
 from typing import Any
 
 from fastapi import APIRouter, HTTPException, Query, Request, status
-from pydantic import ValidationError
 from sqlmodel import Session, col, select
 from starlette.concurrency import run_in_threadpool
-from starlette.datastructures import UploadFile
-from starlette.formparsers import MultiPartException
 
 from app import arrays
 from app.api.deps import CeleryDep, CoachDep, Id, Limit, Offset, SessionDep
-from app.api.errors import from_pydantic, invalid, owned
+from app.api.errors import answers, owned
 from app.api.present import results_where, swing_detail
+from app.api.routing import StrictRoute
+from app.api.uploads import CSV_FORM, Upload, parse_upload
 from app.jobs import send_job
 from app.models import Coach, Golfer, Job, JobStatus, Result, Swing
-from app.schemas import (
-    JobCreate,
-    JobPublic,
-    ResultPublic,
-    SwingDetail,
-    SwingJSON,
-    SwingMeta,
-    SwingPublic,
-)
+from app.schemas import JobCreate, JobPublic, ResultPublic, SwingDetail, SwingJSON, SwingPublic
 
-router = APIRouter(tags=["swings"])
+router = APIRouter(tags=["swings"], route_class=StrictRoute)
 
 _UPLOAD_DOC = {
     "requestBody": {
         "required": True,
-        "description": "A CSV file (multipart field `file`, columns t,wrist_y,wrist_z,club_y,club_z"
-        "[,shoulder_y,shoulder_z]) or a JSON body holding a sim recording (2-D or 3-D).",
+        "content": {"multipart/form-data": {"schema": CSV_FORM}},
+    }
+}
+# Without a title, generated clients name both bodies after their operations.
+_JSON_UPLOAD_DOC = {
+    "requestBody": {
+        "required": True,
         "content": {
-            "application/json": {"schema": SwingJSON.model_json_schema()},
-            "multipart/form-data": {
-                "schema": {
-                    "type": "object",
-                    "required": ["file"],
-                    "properties": {
-                        "file": {"type": "string", "format": "binary"},
-                        "date": {"type": "string", "format": "date"},
-                        "club": {"type": "string", "maxLength": 40},
-                        "label": {"type": "string", "maxLength": 200},
-                    },
-                }
-            },
+            "application/json": {
+                "schema": {k: v for k, v in SwingJSON.model_json_schema().items() if k != "title"}
+            }
         },
     }
 }
 
 
-async def _parse_upload(request: Request) -> tuple[Any, SwingMeta, str]:
-    """(recording, metadata, source) from either body form, or a 4xx naming what is wrong."""
-    from sim.recording import Recording, RecordingError
-
-    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-    if ctype == "multipart/form-data":
-        try:
-            form = await request.form(max_files=1, max_fields=10)
-        except MultiPartException as exc:
-            raise invalid(("body",), f"malformed multipart body: {exc.message}") from exc
-        upload = form.get("file")
-        if not isinstance(upload, UploadFile):
-            raise invalid(
-                ("body", "file"), "a CSV file is required in the multipart field 'file'", "missing"
-            )
-        try:
-            text = (await upload.read()).decode("utf-8-sig")
-        except UnicodeDecodeError as exc:
-            raise invalid(
-                ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
-            ) from exc
-        # A form's blank field (an HTML date input left empty posts "date=") means "not given":
-        # the default applies, as when the field is left out.
-        meta_in = {
-            k: v
-            for k, v in form.items()
-            if k in ("date", "club", "label") and isinstance(v, str) and v.strip()
-        }
-        unknown = sorted(set(form.keys()) - {"file", "date", "club", "label"})
-        if unknown:
-            raise invalid(
-                ("body", unknown[0]), "unknown form field; expected file, date, club, label"
-            )
-        try:
-            meta = SwingMeta.model_validate(meta_in)
-        except ValidationError as exc:
-            raise from_pydantic(exc) from exc
-        parse, source, loc = (lambda: Recording.from_csv(text)), "csv", ("body", "file")
-    elif ctype == "application/json":
-        try:
-            body = json.loads(await request.body())
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise invalid(("body",), f"the body is not valid JSON: {exc}", "json_invalid") from exc
-        try:
-            upload_json = SwingJSON.model_validate(body)
-        except ValidationError as exc:
-            raise from_pydantic(exc) from exc
-        meta = SwingMeta.model_validate(upload_json.model_dump(exclude={"recording"}))
-        parse, source, loc = (
-            (lambda: Recording.from_json(upload_json.recording)),
-            "json",
-            ("body", "recording"),
-        )
-    else:
-        raise HTTPException(
-            status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
-            "send multipart/form-data with a CSV in field 'file', or application/json",
-        )
-    try:
-        recording = parse()
-    except RecordingError as exc:
-        where = loc + tuple(x for x in (exc.row, exc.field) if x is not None)
-        raise invalid(where, str(exc), "recording", row=exc.row, field=exc.field) from exc
-    except (ValueError, TypeError, KeyError, IndexError) as exc:
-        # A shape sim did not foresee: still the upload's fault, and still a 4xx.
-        raise invalid(
-            loc, f"not a valid recording: {exc}", "recording", row=None, field=None
-        ) from exc
-    return recording, meta, source
-
-
 @router.post(
     "/golfers/{golfer_id}/swings",
+    operation_id="upload_swing",
     status_code=status.HTTP_201_CREATED,
     response_model=SwingPublic,
     openapi_extra=_UPLOAD_DOC,
-    summary="Upload a recording (CSV file or JSON body) with date, club and label",
+    responses=answers(401, 404, 413, 415, 422, 503),
+    summary="Upload a CSV recording (multipart field `file`) with date, club and label",
 )
-async def upload(golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep) -> Swing:
-    # Read and validate the body before touching the database, and do the database work off
-    # the event loop: a transaction must never stay open across an await.
-    recording, meta, source = await _parse_upload(request)
-    return await run_in_threadpool(_store_swing, session, coach, golfer_id, recording, meta, source)
-
-
-def _store_swing(
-    session: Session, coach: Coach, golfer_id: int, recording: Any, meta: SwingMeta, source: str
+async def upload_swing(
+    golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep
 ) -> Swing:
+    # Clients of the first API sent JSON here too: still read, but documented at .../json.
+    upload = await parse_upload(await request.body(), request.headers.get("content-type", ""))
+    return await run_in_threadpool(store_swing, session, coach, golfer_id, upload)
+
+
+@router.post(
+    "/golfers/{golfer_id}/swings/json",
+    operation_id="upload_swing_json",
+    status_code=status.HTTP_201_CREATED,
+    response_model=SwingPublic,
+    openapi_extra=_JSON_UPLOAD_DOC,
+    responses=answers(401, 404, 413, 415, 422, 503),
+    summary="Upload a recording as JSON (sim's 2-D or 3-D form) with date, club and label",
+)
+async def upload_swing_json(
+    golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep
+) -> Swing:
+    # The body is read by app.api.uploads (a large one in a reader process), not by FastAPI.
+    raw = await request.body()
+    upload = await parse_upload(raw, request.headers.get("content-type", ""), json_only=True)
+    return await run_in_threadpool(store_swing, session, coach, golfer_id, upload)
+
+
+def store_swing(session: Session, coach: Coach, golfer_id: int, upload: Upload) -> Swing:
+    """Store a read upload as a swing of the coach's golfer (404 for anyone else's)."""
     golfer = owned(session, Golfer, golfer_id, coach)
+    recording, meta = upload.recording, upload.meta
     samples = {"t": recording.t, "wrist": recording.wrist, "club": recording.club}
     if recording.shoulder is not None:
         samples["shoulder"] = recording.shoulder
@@ -154,7 +89,7 @@ def _store_swing(
         recorded_on=meta.date or dt.date.today(),
         club=meta.club,
         label=meta.label,
-        source=source,
+        source=upload.source,
         n_samples=len(recording.t),
         duration_s=float(recording.t[-1] - recording.t[0]),
         has_shoulder=recording.shoulder is not None,
@@ -168,7 +103,13 @@ def _store_swing(
     return swing
 
 
-@router.get("/golfers/{golfer_id}/swings", response_model=list[SwingPublic])
+@router.get(
+    "/golfers/{golfer_id}/swings",
+    operation_id="list_swings",
+    response_model=list[SwingPublic],
+    responses=answers(401, 404, 422, 503),
+    summary="The golfer's swings, by date",
+)
 def list_(
     golfer_id: Id, coach: CoachDep, session: SessionDep, offset: Offset = 0, limit: Limit = 100
 ) -> list[Swing]:
@@ -183,12 +124,24 @@ def list_(
     return list(session.exec(q).all())
 
 
-@router.get("/swings/{swing_id}", response_model=SwingDetail, summary="A swing with its samples")
+@router.get(
+    "/swings/{swing_id}",
+    operation_id="read_swing",
+    response_model=SwingDetail,
+    responses=answers(401, 404, 422, 503),
+    summary="A swing with its samples",
+)
 def read(swing_id: Id, coach: CoachDep, session: SessionDep) -> SwingDetail:
     return swing_detail(owned(session, Swing, swing_id, coach))
 
 
-@router.delete("/swings/{swing_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete(
+    "/swings/{swing_id}",
+    operation_id="delete_swing",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=answers(401, 404, 422, 503),
+    summary="Delete a swing with its jobs and results",
+)
 def delete(swing_id: Id, coach: CoachDep, session: SessionDep) -> None:
     session.delete(owned(session, Swing, swing_id, coach))  # cascades to its jobs and results
     session.commit()
@@ -196,7 +149,9 @@ def delete(swing_id: Id, coach: CoachDep, session: SessionDep) -> None:
 
 @router.get(
     "/swings/{swing_id}/results",
+    operation_id="list_swing_results",
     response_model=list[ResultPublic],
+    responses=answers(401, 404, 422, 503),
     summary="Fits, near-optimal swings and studies of this swing, newest first",
 )
 def results(
@@ -212,8 +167,10 @@ def results(
 
 @router.post(
     "/swings/{swing_id}/jobs",
+    operation_id="create_job",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobPublic,
+    responses=answers(401, 404, 409, 413, 415, 422, 503),
     summary="Queue a fit, a near-optimal search or a study of this swing",
 )
 def create_job(
@@ -248,7 +205,13 @@ def create_job(
     return job
 
 
-@router.get("/swings/{swing_id}/jobs", response_model=list[JobPublic])
+@router.get(
+    "/swings/{swing_id}/jobs",
+    operation_id="list_swing_jobs",
+    response_model=list[JobPublic],
+    responses=answers(401, 404, 422, 503),
+    summary="The swing's jobs, oldest first",
+)
 def list_jobs(swing_id: Id, coach: CoachDep, session: SessionDep) -> list[Job]:
     owned(session, Swing, swing_id, coach)
     return list(session.exec(select(Job).where(Job.swing_id == swing_id).order_by(Job.id)).all())
@@ -265,9 +228,10 @@ def _fit_to_start_from(session, swing: Swing, fit_job_id: int | None) -> dict[st
     result = session.exec(q.order_by(col(Result.id).desc())).first()
     if result is None:
         if fit_job_id is not None:
-            raise invalid(
-                ("body", "fit_job_id"),
-                f"job {fit_job_id} is not a succeeded fit of swing {swing.id}",
+            # A well-formed request that the stored jobs cannot satisfy: a conflict, not a 422.
+            raise HTTPException(
+                status.HTTP_409_CONFLICT,
+                f"fit_job_id: job {fit_job_id} is not a succeeded fit of swing {swing.id}",
             )
         raise HTTPException(
             status.HTTP_409_CONFLICT,
