@@ -13,16 +13,18 @@ residuals).  :func:`pack` splits such a tree in two:
 60 kB as JSON text and 40-100 kB raw; compressed float64 keeps full precision and is loaded
 with ``allow_pickle=False`` so a blob can never execute code.
 
-Non-finite floats (an infinite uncertainty, a NaN) are not valid JSON: they become ``null``.
+Non-finite floats (an infinite uncertainty, a NaN) are not valid JSON: they become ``null``
+(:func:`sim.jsonable.finite`, the one cleaner of every JSON output).
 """
 
 from __future__ import annotations
 
 import io
-import math
 from typing import Any
 
 import numpy as np
+
+from sim.jsonable import finite
 
 SEP = "/"
 
@@ -36,19 +38,6 @@ def _numeric(value: Any) -> bool:
     except ValueError:  # ragged
         return False
     return arr.dtype.kind in "fiu" and arr.ndim >= 1
-
-
-def finite(value: Any) -> Any:
-    """The JSON tree with NaN and infinities replaced by None (JSON has neither)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [finite(v) for v in value]
-    if isinstance(value, np.generic):
-        return finite(value.item())
-    return value
 
 
 def pack(tree: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
@@ -68,7 +57,8 @@ def pack(tree: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
 
     summary = split(tree, "")
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    # numpy's stub types **arrays as if a key could be its allow_pickle flag; keys are paths.
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]
     return summary, buf.getvalue()
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,8 +57,8 @@ def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
         raise _Refused(f"an object with {len(pairs)} keys, more than the {MAX_KEYS} allowed")
     obj = dict(pairs)
     if len(obj) != len(pairs):
-        seen: set[str] = set()
-        key = next(k for k, _ in pairs if k in seen or seen.add(k))
+        counts = Counter(k for k, _ in pairs)
+        key = next(k for k, _ in pairs if counts[k] > 1)
         raise _Refused(f"the key {key[:40]!r} appears twice in one object")
     return obj
 
@@ -153,7 +154,8 @@ def parse_multipart(
             raise invalid(("body", name), "the field is given twice")
         if isinstance(part, File):
             filename = (part.file_name or b"").decode("utf-8", "replace")
-            form[name] = FilePart(filename, part.file_object.getvalue())
+            part.file_object.seek(0)
+            form[name] = FilePart(filename, part.file_object.read())
             continue
         try:
             form[name] = (part.value or b"").decode("utf-8")

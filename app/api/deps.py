@@ -10,12 +10,12 @@ from celery import Celery
 from fastapi import Depends, HTTPException, Path, Query, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from pydantic import BeforeValidator
-from sqlmodel import Session, select
+from sqlmodel import Session
 
+from app import crud
 from app.core.config import Settings
 from app.db import get_engine
 from app.models import Coach
-from app.security import hash_token
 
 # auto_error=False: a missing header is our 401 with a clear message, not FastAPI's 403.
 bearer = HTTPBearer(auto_error=False, description="a coach's API token (or the admin token)")
@@ -49,12 +49,7 @@ def _unauthorized(detail: str) -> HTTPException:
 def current_coach(session: SessionDep, credentials: Credentials) -> Coach:
     if credentials is None:
         raise _unauthorized("missing Authorization: Bearer <token> header")
-    coach = session.exec(
-        select(Coach).where(Coach.token_hash == hash_token(credentials.credentials))
-    ).first()
-    # End the read transaction now: on SQLite every transaction holds the write lock (see
-    # app.db), and the route may next await a request body with this session idle.
-    session.commit()
+    coach = crud.coach_by_token(session, credentials.credentials)
     if coach is None:
         raise _unauthorized("unknown token")
     return coach
@@ -89,3 +84,8 @@ MAX_ID = 2**31 - 1
 Id = Annotated[int, Path(ge=1, le=MAX_ID), BeforeValidator(_ascii_digits)]
 Offset = Annotated[int, Query(ge=0, le=MAX_ID), BeforeValidator(_ascii_digits)]
 Limit = Annotated[int, Query(ge=1, le=1000), BeforeValidator(_ascii_digits)]
+
+#: Which results to list: one kind, or (None) every kind.
+ResultKind = Annotated[str | None, Query(pattern="^(fit|optimize|study)$")]
+#: Whether result bodies carry their arrays (histories, residuals), or only their summaries.
+WithArrays = Annotated[bool, Query(description="include histories and residuals")]

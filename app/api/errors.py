@@ -16,6 +16,7 @@ from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import compile_path
 
+from app import crud
 from app.models import Coach
 
 T = TypeVar("T", bound=SQLModel)
@@ -32,8 +33,8 @@ def not_found(what: str, id_: int) -> HTTPException:
 
 def owned(session: Session, table: type[T], id_: int, coach: Coach) -> T:
     """The row if it exists and belongs to ``coach``; someone else's answers 404 like a missing one."""
-    row = session.get(table, id_)
-    if row is None or getattr(row, "coach_id", None) != coach.id:
+    row = crud.get_owned(session, table, id_, coach)
+    if row is None:
         raise not_found(table.__name__.lower(), id_)
     return row
 
@@ -97,6 +98,18 @@ async def _validation_error(_request: Request, exc: RequestValidationError) -> J
     )
 
 
+async def _conflict(_request: Request, exc: Exception) -> JSONResponse:
+    return JSONResponse({"detail": str(exc)}, status_code=status.HTTP_409_CONFLICT)
+
+
+async def _queue_unavailable(_request: Request, exc: Exception) -> JSONResponse:
+    return JSONResponse(
+        {"detail": str(exc)},
+        status_code=status.HTTP_503_SERVICE_UNAVAILABLE,
+        headers={"Retry-After": "2"},
+    )
+
+
 async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
     if exc.status_code != status.HTTP_405_METHOD_NOT_ALLOWED:
         return await http_exception_handler(request, exc)
@@ -111,8 +124,13 @@ async def _http_error(request: Request, exc: StarletteHTTPException) -> Response
 
 
 def install_handlers(app: FastAPI) -> None:
-    app.add_exception_handler(RequestValidationError, _validation_error)
-    app.add_exception_handler(StarletteHTTPException, _http_error)
+    # (FastAPI's decorator, typed for handlers of one exception class: Starlette's
+    # add_exception_handler wants handlers of any Exception.)
+    app.exception_handler(RequestValidationError)(_validation_error)
+    app.exception_handler(StarletteHTTPException)(_http_error)
+    # What app.crud raises, as the API answers it (the dashboard renders its own pages).
+    app.exception_handler(crud.Conflict)(_conflict)
+    app.exception_handler(crud.QueueUnavailable)(_queue_unavailable)
 
 
 # -- OpenAPI -----------------------------------------------------------------------------------

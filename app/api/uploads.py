@@ -19,16 +19,22 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fastapi import HTTPException, status
 from fastapi.exceptions import RequestValidationError
 from pydantic import TypeAdapter, ValidationError
+from sqlmodel import Session
 from starlette.concurrency import run_in_threadpool
 
+from app import crud
 from app.api.bodies import THREAD_BYTES, FilePart, is_json, parse_json, parse_multipart
-from app.api.errors import from_pydantic, invalid, plain_errors
+from app.api.errors import from_pydantic, invalid, owned, plain_errors
+from app.models import Coach, Golfer, Swing
 from app.schemas import Club, Label, SwingJSON, SwingMeta
+
+if TYPE_CHECKING:
+    from sim.recording import Recording
 
 FORM_FIELDS = ("file", "date", "club", "label")
 CSV_FORM = {
@@ -51,9 +57,25 @@ CSV_FORM = {
 
 @dataclass(frozen=True)
 class Upload:
-    recording: Any  # sim.recording.Recording
+    recording: Recording
     meta: SwingMeta
     source: str  # "csv" or "json"
+
+
+def store_upload(session: Session, coach: Coach, golfer_id: int, upload: Upload) -> Swing:
+    """Store a read upload as a swing of the coach's golfer (404 for anyone else's)."""
+    golfer = owned(session, Golfer, golfer_id, coach)
+    meta = upload.meta
+    return crud.create_swing(
+        session,
+        coach,
+        golfer,
+        upload.recording,
+        upload.source,
+        recorded_on=meta.date,
+        club=meta.club,
+        label=meta.label,
+    )
 
 
 def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:

@@ -12,24 +12,13 @@ from typing import Annotated
 from urllib.parse import urlencode
 
 from fastapi import Depends, HTTPException, Request, Response, status
-from sqlmodel import Session, select
 
+from app import crud
 from app.api.deps import SessionDep
 from app.models import Coach
-from app.security import hash_token
 
 COOKIE = "downswing_session"
 COOKIE_MAX_AGE = 12 * 3600
-
-
-def coach_for_token(session: Session, token: str) -> Coach | None:
-    if not token:
-        return None
-    coach = session.exec(select(Coach).where(Coach.token_hash == hash_token(token.strip()))).first()
-    # End the read transaction, as the API's current_coach does: on SQLite it holds the write
-    # lock, and the page may next parse an upload with this session idle.
-    session.commit()
-    return coach
 
 
 def set_session(response: Response, request: Request, token: str) -> None:
@@ -50,7 +39,7 @@ def clear_session(response: Response) -> None:
 
 def page_coach(request: Request, session: SessionDep) -> Coach:
     """The logged-in coach of an HTML page; otherwise off to the login form."""
-    coach = coach_for_token(session, request.cookies.get(COOKIE, ""))
+    coach = crud.coach_by_token(session, request.cookies.get(COOKIE, ""))
     if coach is None:
         # A redirect raised as an exception: the router needs no app-wide exception handler.
         target = "/dashboard/login?" + urlencode({"next": request.url.path})
@@ -60,7 +49,7 @@ def page_coach(request: Request, session: SessionDep) -> Coach:
 
 def json_coach(request: Request, session: SessionDep) -> Coach:
     """The logged-in coach of a dashboard JSON endpoint (polled by page scripts): 401 if none."""
-    coach = coach_for_token(session, request.cookies.get(COOKIE, ""))
+    coach = crud.coach_by_token(session, request.cookies.get(COOKIE, ""))
     if coach is None:
         raise HTTPException(status.HTTP_401_UNAUTHORIZED, "not logged in to the dashboard")
     return coach

@@ -1,9 +1,9 @@
 """The coach's dashboard: server-rendered pages under /dashboard.
 
-Writes (upload, starting jobs) go through the REST API's own handlers, so validation, storage
-and queueing are the API's; the dashboard only swaps the bearer header for its cookie session
-and turns the API's 4xx answers into a page that shows the message.  Its ids have the API's
-bounds, and a missing or invalid one gets a 404 or 422 page.
+Reads and writes go through :mod:`app.crud`, and uploads through the API's own reader
+(:mod:`app.api.uploads`), so validation, storage and queueing are the API's; the dashboard
+swaps the bearer header for its cookie session and shows a refusal as a page with the message.
+Its ids have the API's bounds, and a missing or invalid one gets a 404 or 422 page.
 """
 
 from __future__ import annotations
@@ -20,14 +20,13 @@ from fastapi.routing import APIRoute
 from fastapi.templating import Jinja2Templates
 from starlette.concurrency import run_in_threadpool
 
+from app import crud
 from app.api.deps import CeleryDep, Id, SessionDep, SettingsDep
 from app.api.errors import owned, plain_errors
-from app.api.routes import jobs as jobs_api
-from app.api.routes import swings as swings_api
-from app.api.uploads import parse_upload
-from app.dashboard import data, views
-from app.dashboard.auth import JsonCoach, PageCoach, clear_session, coach_for_token, set_session
-from app.models import TERMINAL, Coach, Golfer, Swing
+from app.api.uploads import parse_upload, store_upload
+from app.dashboard import views
+from app.dashboard.auth import JsonCoach, PageCoach, clear_session, set_session
+from app.models import TERMINAL, Coach, Golfer, Job, Swing
 from app.schemas import FitJob, JobPublic, OptimizeJob
 from app.viewer import grants
 
@@ -95,7 +94,7 @@ def login_form(request: Request, next: str = "/dashboard/") -> HTMLResponse:
 def login(
     request: Request, session: SessionDep, token: str = Form(""), next: str = Form("/dashboard/")
 ) -> Response:
-    if coach_for_token(session, token) is None:
+    if crud.coach_by_token(session, token) is None:
         return _render(
             request,
             "login.html",
@@ -126,7 +125,7 @@ def logout() -> Response:
 # -- pages ---------------------------------------------------------------------------------
 @router.get("/", response_class=HTMLResponse)
 def golfers_page(request: Request, coach: PageCoach, session: SessionDep) -> HTMLResponse:
-    return _render(request, "golfers.html", coach=coach, rows=data.golfer_rows(session, coach))
+    return _render(request, "golfers.html", coach=coach, rows=crud.golfer_rows(session, coach))
 
 
 def _golfer_page(
@@ -137,7 +136,7 @@ def _golfer_page(
     status_code: int = 200,
     error: str | None = None,
 ) -> HTMLResponse:
-    sessions = data.golfer_sessions(session, coach, golfer)
+    sessions = crud.history(session, golfer)
     return _render(
         request,
         "golfer.html",
@@ -145,7 +144,7 @@ def _golfer_page(
         coach=coach,
         golfer=golfer,
         sessions=sessions,
-        swings=data.golfer_swings(session, golfer),
+        swings=crud.list_swings(session, golfer, newest_first=True),
         charts=views.golfer_trend_charts(sessions),
         latest={s.swing_id: s for s in sessions},
         error=error,
@@ -168,7 +167,7 @@ async def upload_swing(
         upload = await parse_upload(await request.body(), request.headers.get("content-type", ""))
     except (HTTPException, RequestValidationError) as exc:
         return await run_in_threadpool(_rejected, request, coach, session, golfer_id, exc)
-    swing = await run_in_threadpool(swings_api.store_swing, session, coach, golfer_id, upload)
+    swing = await run_in_threadpool(store_upload, session, coach, golfer_id, upload)
     return _see_other(f"/dashboard/swings/{swing.id}")
 
 
@@ -194,7 +193,7 @@ def _swing_page(
     status_code: int = 200,
     error: str | None = None,
 ) -> HTMLResponse:
-    bundle = data.swing_bundle(session, swing)
+    bundle = crud.swing_bundle(session, swing)
     golfer = session.get(Golfer, swing.golfer_id)
     return _render(
         request,
@@ -229,7 +228,10 @@ def start_job(
     kind: str = Form(...),
 ) -> Response:
     swing = owned(session, Swing, swing_id, coach)
-    specs = {"fit": lambda: FitJob(kind="fit"), "optimize": lambda: OptimizeJob(kind="optimize")}
+    specs: dict[str, Callable[[], FitJob | OptimizeJob]] = {
+        "fit": lambda: FitJob(kind="fit"),
+        "optimize": lambda: OptimizeJob(kind="optimize"),
+    }
     if kind not in specs:
         return _swing_page(
             request,
@@ -240,12 +242,12 @@ def start_job(
             f"Unknown job kind {kind!r}: choose fit or optimize.",
         )
     try:
-        swings_api.create_job(swing_id, specs[kind](), coach, session, celery)
-    except (HTTPException, RequestValidationError) as exc:
+        crud.queue_job(session, celery, coach, swing, specs[kind]())
+    except (crud.Conflict, crud.QueueUnavailable) as exc:
         code = (
-            exc.status_code
-            if isinstance(exc, HTTPException)
-            else status.HTTP_422_UNPROCESSABLE_CONTENT
+            status.HTTP_409_CONFLICT
+            if isinstance(exc, crud.Conflict)
+            else status.HTTP_503_SERVICE_UNAVAILABLE
         )
         return _swing_page(
             request,
@@ -253,14 +255,14 @@ def start_job(
             session,
             swing,
             code,
-            f"Could not start the {kind} job: {_error_text(exc)}",
+            f"Could not start the {kind} job: {exc}",
         )
     return _see_other(f"/dashboard/swings/{swing_id}#jobs")
 
 
 @router.get("/jobs/{job_id}.json")
 def job_progress(job_id: Id, coach: JsonCoach, session: SessionDep) -> JSONResponse:
-    job = jobs_api.read(job_id, coach, session)
+    job = owned(session, Job, job_id, coach)
     return JSONResponse(JobPublic.model_validate(job).model_dump(mode="json"))
 
 
@@ -270,5 +272,5 @@ def view_3d(
 ) -> Response:
     """Send the coach to this swing's 3-D view with a signed grant for it (his swing only)."""
     owned(session, Swing, swing_id, coach)
-    token = grants.issue(settings, coach.id, swing_id)
+    token = grants.issue(settings, crud.row_id(coach), swing_id)
     return _see_other(grants.link(settings, token, request.url.hostname))

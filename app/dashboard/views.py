@@ -10,6 +10,7 @@ from typing import Any
 
 from markupsafe import Markup
 
+from app.crud import SwingBundle
 from app.dashboard.charts import (
     BLACK,
     BLUE,
@@ -24,7 +25,6 @@ from app.dashboard.charts import (
     line_chart,
     nice_ticks,
 )
-from app.dashboard.data import SwingBundle
 from app.schemas import SessionPoint
 from sim.sequence import SequenceError, kinematic_sequence
 

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from sqlmodel import Session
 
 from app.core.config import Settings
-from app.dashboard.data import SwingBundle, swing_bundle
+from app.crud import SwingBundle, swing_bundle
 from app.db import get_engine
 from app.models import Golfer, Swing
 from app.viewer.grants import Grant
@@ -45,6 +45,8 @@ def scene_loader(settings: Settings) -> Callable[[Grant], SwingScene]:
         with Session(get_engine(settings), expire_on_commit=False) as session:
             swing = granted_swing(session, grant)
             golfer = session.get(Golfer, swing.golfer_id)
+            if golfer is None:  # deleted since: the swing went with him
+                raise NotGranted(f"swing {grant.swing_id} is gone")
             return scene_for(swing_bundle(session, swing), golfer)
 
     return load

@@ -197,9 +197,9 @@ def service(gmh, tmp_path_factory) -> Iterator[Service]:
     import uvicorn
     from sqlmodel import Session
 
+    from app.crud import create_coach
     from app.db import get_engine
     from app.main import create_app
-    from app.security import create_coach
     from app.viewer.server import start_viewer
 
     tmp = tmp_path_factory.mktemp("service")

@@ -20,9 +20,9 @@ from pydantic import SecretStr
 from sqlmodel import Session
 
 from app import arrays
+from app.crud import create_coach
 from app.db import get_engine
 from app.models import Job, JobStatus, Result
-from app.security import create_coach
 from app.viewer import grants
 from tests.browser.conftest import recording_csv, wait_for
 from tests.conftest import ROOT, service_env, settings_from

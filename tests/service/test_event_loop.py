@@ -31,9 +31,9 @@ BOUND = 120.0  # s: only the failing case ever waits this long
 def server(tmp_path):
     from sqlmodel import Session
 
+    from app.crud import create_coach
     from app.db import get_engine
     from app.main import create_app
-    from app.security import create_coach
 
     settings = settings_from(service_env(tmp_path / "data"))
     app = create_app(settings)

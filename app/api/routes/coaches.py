@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Depends, status
 
+from app import crud
 from app.api.deps import CoachDep, SessionDep, require_admin
 from app.api.errors import answers
 from app.api.routing import StrictRoute
 from app.schemas import CoachCreate, CoachCreated, CoachPublic
-from app.security import create_coach
 
 router = APIRouter(prefix="/coaches", tags=["coaches"], route_class=StrictRoute)
 
@@ -23,8 +23,10 @@ router = APIRouter(prefix="/coaches", tags=["coaches"], route_class=StrictRoute)
     summary="Create a coach (admin token); the answer carries his API token once",
 )
 def create(body: CoachCreate, session: SessionDep) -> CoachCreated:
-    coach, token = create_coach(session, body.name)
-    return CoachCreated(id=coach.id, name=coach.name, created_at=coach.created_at, token=token)
+    coach, token = crud.create_coach(session, body.name)
+    return CoachCreated.model_validate(
+        {**CoachPublic.model_validate(coach).model_dump(), "token": token}
+    )
 
 
 @router.get(

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException, Query, status
-from sqlalchemy import update
-from sqlmodel import col, select
 
-from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep
+from app import crud
+from app.api.deps import CoachDep, Id, Limit, Offset, SessionDep, WithArrays
 from app.api.errors import answers, owned
 from app.api.present import result_public
 from app.api.routing import StrictRoute
-from app.models import TERMINAL, Job, JobStatus, Result, utcnow
+from app.models import Job
 from app.schemas import JobPublic, ResultPublic, Status
 
 router = APIRouter(prefix="/jobs", tags=["jobs"], route_class=StrictRoute)
@@ -30,10 +29,7 @@ def list_(
     offset: Offset = 0,
     limit: Limit = 100,
 ) -> list[Job]:
-    q = select(Job).where(Job.coach_id == coach.id)
-    if status_:
-        q = q.where(Job.status == status_)
-    return list(session.exec(q.order_by(col(Job.id).desc()).offset(offset).limit(limit)).all())
+    return crud.list_jobs(session, coach, status_, offset, limit)
 
 
 @router.get(
@@ -55,28 +51,7 @@ def read(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
     summary="Cancel: a queued job at once, a running one at its next progress check",
 )
 def cancel(job_id: Id, coach: CoachDep, session: SessionDep) -> Job:
-    job = owned(session, Job, job_id, coach)
-    if job.status in TERMINAL:
-        raise HTTPException(status.HTTP_409_CONFLICT, f"job {job_id} has already {job.status}")
-    # Conditional updates, because a worker may be changing the row at the same moment.
-    session.exec(
-        update(Job)
-        .where(Job.id == job_id, Job.status == JobStatus.queued)
-        .values(
-            status=JobStatus.cancelled,
-            cancel_requested=True,
-            finished_at=utcnow(),
-            message="cancelled before it started",
-        )
-    )
-    session.exec(
-        update(Job)
-        .where(Job.id == job_id, Job.status == JobStatus.running)
-        .values(cancel_requested=True, message="cancel requested")
-    )
-    session.commit()
-    session.refresh(job)
-    return job
+    return crud.cancel_job(session, owned(session, Job, job_id, coach))
 
 
 @router.get(
@@ -90,10 +65,10 @@ def result(
     job_id: Id,
     coach: CoachDep,
     session: SessionDep,
-    include_arrays: bool = Query(True, description="include histories and residuals"),
+    include_arrays: WithArrays = True,
 ) -> ResultPublic:
     job = owned(session, Job, job_id, coach)
-    row = session.exec(select(Result).where(Result.job_id == job.id)).first()
+    row = crud.job_result(session, job)
     if row is None:
         raise HTTPException(
             status.HTTP_404_NOT_FOUND, f"job {job_id} has no result (it is {job.status})"
