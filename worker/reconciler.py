@@ -32,12 +32,14 @@ from typing import Any
 from celery import Celery
 from kombu.transport.redis import Channel as RedisChannel
 from sqlalchemy import update
-from sqlmodel import Session, select
+from sqlmodel import Session, col, select
 
 from app.core.config import Settings
+from app.crud import row_id
 from app.db import get_engine
 from app.jobs import job_id_of, new_task_id, send_job
-from app.models import Job, JobStatus, utcnow
+from app.models import Job, JobStatus
+from worker.lifecycle import stale_before
 
 log = logging.getLogger(__name__)
 
@@ -103,13 +105,14 @@ def _sqlalchemy_task_ids(channel: Any, queue: str, taken_within: float) -> list[
 def reconcile(celery: Celery, settings: Settings) -> list[int]:
     """Re-publish the queued jobs whose message is gone, once each; returns their ids."""
     grace = settings.stale_after
-    cutoff = utcnow() - dt.timedelta(seconds=grace)
+    cutoff = stale_before(settings)
     with Session(get_engine(settings)) as s:
-        queued = s.exec(
-            select(Job.id, Job.task_id).where(
-                Job.status == JobStatus.queued, Job.created_at < cutoff
-            )
-        ).all()
+        queued = [
+            (row_id(job), job.task_id)
+            for job in s.exec(
+                select(Job).where(col(Job.status) == JobStatus.queued, col(Job.created_at) < cutoff)
+            ).all()
+        ]
         s.commit()
     if not queued:
         return []
@@ -120,10 +123,11 @@ def reconcile(celery: Celery, settings: Settings) -> list[int]:
             continue
         task_id = new_task_id(job_id)
         with Session(get_engine(settings)) as s:
-            same = Job.task_id.is_(None) if old_task_id is None else Job.task_id == old_task_id
+            sent = col(Job.task_id)
+            same = sent.is_(None) if old_task_id is None else sent == old_task_id
             n = s.exec(
                 update(Job)
-                .where(Job.id == job_id, Job.status == JobStatus.queued, same)
+                .where(col(Job.id) == job_id, col(Job.status) == JobStatus.queued, same)
                 .values(task_id=task_id)
             ).rowcount
             s.commit()

@@ -16,62 +16,63 @@ Duplicated messages are harmless: only one delivery can claim the row (see
 
 from __future__ import annotations
 
-import datetime as dt
 import logging
 import threading
 
+from celery import Celery
 from celery.signals import worker_ready, worker_shutdown
+from celery.worker.consumer import Consumer
 from sqlalchemy import and_, or_, update
-from sqlmodel import Session, select
+from sqlmodel import Session, col, select
 
-from app.core.config import get_settings
+from app.core.config import Settings, get_settings
+from app.crud import row_id
 from app.db import get_engine
 from app.jobs import new_task_id, send_job
 from app.models import Job, JobStatus, utcnow
+from worker.lifecycle import given_up, worker_lost
 from worker.reconciler import reconcile
 
 log = logging.getLogger(__name__)
 _stop = threading.Event()
 
 
-def requeue_lost(celery, node: str | None) -> list[int]:
-    """Re-queue the running jobs whose worker is lost, once; returns their ids."""
-    settings = get_settings()
+def requeue_lost(celery: Celery, settings: Settings, node: str | None = None) -> list[int]:
+    """Re-queue the running jobs whose worker is lost (and, with ``node``, those this worker
+    node held before a restart), once; a job that lost its worker ``job_max_attempts`` times is
+    failed instead.  Returns the ids of the re-queued jobs."""
     now = utcnow()
-    stale = now - dt.timedelta(seconds=settings.stale_after)
-    lost = and_(
-        Job.status == JobStatus.running, or_(Job.heartbeat_at < stale, Job.heartbeat_at.is_(None))
-    )
+    lost = worker_lost(settings, now)
     if node is not None:
-        lost = or_(lost, and_(Job.status == JobStatus.running, Job.worker == node))
+        lost = or_(lost, and_(col(Job.status) == JobStatus.running, col(Job.worker) == node))
     requeued: list[tuple[int, str]] = []
     with Session(get_engine(settings)) as s:
         for job in s.exec(select(Job).where(lost)).all():
-            task_id = new_task_id(job.id)
-            if job.attempts >= settings.job_max_attempts:
-                values = dict(
-                    status=JobStatus.failed,
-                    finished_at=now,
-                    error=f"gave up after {job.attempts} attempts: the worker running it "
-                    "was lost each time",
-                )
+            job_id = row_id(job)
+            task_id = new_task_id(job_id)
+            error = given_up(settings, job.attempts)
+            values: dict[str, object]
+            if error is not None:
+                values = {"status": JobStatus.failed, "finished_at": now, "error": error}
             else:
-                values = dict(
-                    status=JobStatus.queued,
-                    task_id=task_id,
-                    message="re-queued: its worker was lost",
-                )
+                values = {
+                    "status": JobStatus.queued,
+                    "task_id": task_id,
+                    "message": "re-queued: its worker was lost",
+                }
             # Conditional on the row being unchanged since we read it, against a racing worker.
             n = s.exec(
                 update(Job)
                 .where(
-                    Job.id == job.id, Job.status == JobStatus.running, Job.task_id == job.task_id
+                    col(Job.id) == job_id,
+                    col(Job.status) == JobStatus.running,
+                    col(Job.task_id) == job.task_id,
                 )
                 .values(**values)
             ).rowcount
             s.commit()
             if n and values["status"] == JobStatus.queued:
-                requeued.append((job.id, task_id))
+                requeued.append((job_id, task_id))
     for job_id, task_id in requeued:
         send_job(celery, job_id, task_id)
     if requeued:
@@ -79,12 +80,12 @@ def requeue_lost(celery, node: str | None) -> list[int]:
     return [job_id for job_id, _ in requeued]
 
 
-def _watch(celery, node: str) -> None:
+def _watch(celery: Celery, node: str) -> None:
     settings = get_settings()
     mine: str | None = node  # at start: also the jobs this node name held before a restart
     while True:
         try:
-            requeue_lost(celery, mine)
+            requeue_lost(celery, settings, mine)
         except Exception:
             log.exception("recovery pass failed")
         mine = None
@@ -97,12 +98,13 @@ def _watch(celery, node: str) -> None:
 
 
 @worker_ready.connect
-def _on_ready(sender, **_kwargs) -> None:
+def _on_ready(sender: Consumer, **_kwargs: object) -> None:
+    # worker_ready's sender is the worker's consumer: its app, and the node name it runs as.
     threading.Thread(
         target=_watch, args=(sender.app, sender.hostname), name="downswing-recovery", daemon=True
     ).start()
 
 
 @worker_shutdown.connect
-def _on_shutdown(**_kwargs) -> None:
+def _on_shutdown(**_kwargs: object) -> None:
     _stop.set()

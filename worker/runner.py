@@ -10,23 +10,28 @@ task idempotent: run it twice and the second run does nothing.
 
 from __future__ import annotations
 
-import datetime as dt
 import logging
 import threading
 import time
 import traceback
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from celery.exceptions import SoftTimeLimitExceeded
-from sqlalchemy import and_, delete, or_, update
+from sqlalchemy import ColumnElement, and_, delete, or_, update
 from sqlalchemy.exc import OperationalError
-from sqlmodel import Session, select
+from sqlmodel import Session, col, select
 
 from app import arrays
 from app.core.config import Settings
+from app.crud import row_id
 from app.db import get_engine
 from app.models import Golfer, Job, JobStatus, Result, Swing, utcnow
-from sim.progress import Cancelled
+from sim.progress import Cancelled, Progress
+from worker.lifecycle import given_up, worker_lost
+
+if TYPE_CHECKING:
+    from sim.recording import Recording
+    from sim.results import SearchResult
 
 log = logging.getLogger(__name__)
 
@@ -45,9 +50,11 @@ class JobRunner:
         self._last_progress = 0.0
 
     # -- row helpers ---------------------------------------------------------------------------
-    def _mine(self):
+    def _mine(self) -> ColumnElement[bool]:
         return and_(
-            Job.id == self.job_id, Job.task_id == self.task_id, Job.status == JobStatus.running
+            col(Job.id) == self.job_id,
+            col(Job.task_id) == self.task_id,
+            col(Job.status) == JobStatus.running,
         )
 
     def _update_mine(self, **values: Any) -> bool:
@@ -58,24 +65,22 @@ class JobRunner:
 
     def claim(self) -> bool:
         now = utcnow()
-        stale = now - dt.timedelta(seconds=self.settings.stale_after)
         claimable = or_(
-            Job.status == JobStatus.queued,
-            and_(
-                Job.status == JobStatus.running,
-                or_(Job.task_id == self.task_id, Job.heartbeat_at < stale),
-            ),
+            col(Job.status) == JobStatus.queued,
+            # a retry or redelivery of this same message, or a job whose worker is lost
+            and_(col(Job.status) == JobStatus.running, col(Job.task_id) == self.task_id),
+            worker_lost(self.settings, now),
         )
         with Session(self.engine) as s:
             n = s.exec(
                 update(Job)
-                .where(Job.id == self.job_id, claimable, Job.cancel_requested.is_(False))
+                .where(col(Job.id) == self.job_id, claimable, col(Job.cancel_requested).is_(False))
                 .values(
                     status=JobStatus.running,
                     task_id=self.task_id,
                     worker=self.worker,
                     heartbeat_at=now,
-                    attempts=Job.attempts + 1,
+                    attempts=col(Job.attempts) + 1,
                     message="started",
                 )
             ).rowcount
@@ -88,12 +93,12 @@ class JobRunner:
             return {"job_id": self.job_id, "skipped": self._skip_reason()}
         with Session(self.engine) as s:
             job = s.get(Job, self.job_id)
-            if job.attempts > self.settings.job_max_attempts:
-                self._finish(
-                    JobStatus.failed,
-                    error=f"gave up after {job.attempts - 1} attempts: "
-                    "the worker running it was lost each time",
-                )
+            if job is None:
+                return {"job_id": self.job_id, "skipped": "job no longer exists"}
+            # This claim was counted: the earlier ones each lost their worker.
+            error = given_up(self.settings, job.attempts - 1)
+            if error is not None:
+                self._finish(JobStatus.failed, error=error)
                 return {"job_id": self.job_id, "status": JobStatus.failed}
             if job.started_at is None:
                 job.started_at = utcnow()
@@ -101,6 +106,8 @@ class JobRunner:
                 s.commit()
             swing, golfer = s.get(Swing, job.swing_id), s.get(Golfer, job.golfer_id)
             kind, options = job.kind, dict(job.options)
+        if swing is None or golfer is None:
+            return {"job_id": self.job_id, "skipped": "its swing no longer exists"}
 
         beat = threading.Thread(
             target=self._heartbeat, name=f"job-{self.job_id}-heartbeat", daemon=True
@@ -138,7 +145,7 @@ class JobRunner:
                 # Cancelled before any worker took it: this delivery records the outcome.
                 s.exec(
                     update(Job)
-                    .where(Job.id == self.job_id, Job.status == JobStatus.queued)
+                    .where(col(Job.id) == self.job_id, col(Job.status) == JobStatus.queued)
                     .values(status=JobStatus.cancelled, finished_at=utcnow(), message="cancelled")
                 )
                 s.commit()
@@ -151,7 +158,8 @@ class JobRunner:
         # Budget: the caller's, never beyond the soft limit, so sim returns its best in time.
         ceiling = 0.9 * self.settings.job_soft_time_limit
         budget = min(float(options.get("time_budget") or ceiling), ceiling)
-        common = dict(progress=self._progress, cancel=self._cancel.is_set, time_budget=budget)
+        progress, cancel = self._progress, self._cancel.is_set
+        out: SearchResult
         if kind == "fit":
             from sim.fit import fit
 
@@ -167,26 +175,40 @@ class JobRunner:
                 model=model,
                 start=start,
                 seed=int(options.get("seed", 0)),
-                **common,
+                progress=progress,
+                cancel=cancel,
+                time_budget=budget,
             )
         elif kind == "optimize":
             from sim.optimize import optimize
 
             fitted = options["fit"]
             out = optimize(
-                fitted["model"], fitted["parameters"], free=options.get("free", "paper"), **common
+                fitted["model"],
+                fitted["parameters"],
+                free=options.get("free", "paper"),
+                progress=progress,
+                cancel=cancel,
+                time_budget=budget,
             )
         elif kind == "study":
             from sim.studies import run_study
 
             fitted = options["fit"]
-            return run_study(options["study"], fitted["model"], fitted["parameters"], **common)
+            return run_study(
+                options["study"],
+                fitted["model"],
+                fitted["parameters"],
+                progress=progress,
+                cancel=cancel,
+                time_budget=budget,
+            )
         else:
             raise ValueError(f"unknown job kind {kind!r}")
         return out.to_dict()
 
     # -- callbacks from sim and the heartbeat thread ------------------------------------------
-    def _progress(self, p) -> None:
+    def _progress(self, p: Progress) -> None:
         now = time.monotonic()
         if now - self._last_progress < PROGRESS_EVERY_S and p.fraction < 1.0:
             return
@@ -206,7 +228,7 @@ class JobRunner:
                     update(Job)
                     .where(self._mine())
                     .values(heartbeat_at=utcnow(), **values)
-                    .returning(Job.cancel_requested)
+                    .returning(col(Job.cancel_requested))
                 ).first()
                 s.commit()
         except OperationalError:
@@ -232,11 +254,11 @@ class JobRunner:
             claimed = s.exec(select(Job).where(self._mine()).with_for_update()).first()
             if claimed is None:
                 return  # cancelled or deleted while finishing: nothing to record
-            s.exec(delete(Result).where(Result.job_id == self.job_id))
+            s.exec(delete(Result).where(col(Result.job_id) == self.job_id))
             s.add(
                 Result(
                     job_id=self.job_id,
-                    swing_id=swing.id,
+                    swing_id=row_id(swing),
                     golfer_id=swing.golfer_id,
                     coach_id=swing.coach_id,
                     kind=kind,
@@ -253,7 +275,7 @@ class JobRunner:
             s.commit()
 
 
-def recording_of(swing: Swing):
+def recording_of(swing: Swing) -> Recording:
     """The :class:`sim.recording.Recording` stored in a swing row."""
     from sim.recording import Recording
 

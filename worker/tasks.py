@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from celery import Task
 from sqlalchemy.exc import OperationalError
 
 from app.core.config import get_settings
@@ -23,7 +24,8 @@ from worker.runner import JobRunner
     retry_backoff_max=60,
     max_retries=5,
 )
-def run_job(self, job_id: int) -> dict[str, Any]:
-    return JobRunner(
-        get_settings(), job_id, task_id=self.request.id, worker=self.request.hostname
-    ).run()
+def run_job(self: Task[[int], dict[str, Any]], job_id: int) -> dict[str, Any]:
+    task_id, worker = self.request.id, self.request.hostname
+    if task_id is None or worker is None:  # the claim is made in the name of a delivery
+        raise RuntimeError("run_job runs as a task delivered to a worker, not as a function")
+    return JobRunner(get_settings(), job_id, task_id=task_id, worker=worker).run()
