@@ -14,9 +14,9 @@ repos:
         entry: .venv/bin/ruff format --check --force-exclude
         language: system
         types_or: [python, pyi]
-      - id: mypy-sim
-        name: mypy (sim, strict)
-        entry: .venv/bin/mypy sim
+      - id: mypy
+        name: mypy (sim strict; app, worker)
+        entry: .venv/bin/mypy
         language: system
         pass_filenames: false
-        files: ^(sim/|pyproject\.toml$)
+        files: ^(sim/|app/|worker/|pyproject\.toml$)

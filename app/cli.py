@@ -1,20 +1,34 @@
 """The ``downswing`` command: the scientist's commands of :mod:`sim.cli` plus the service's
-``serve``, ``viewer``, ``db upgrade`` and ``coach create``."""
+``serve``, ``viewer``, ``db upgrade`` and ``coach create|list|rotate``.
+
+Every service command says on stderr which database it uses (and, for ``serve``, which broker),
+so that a token made against one database is never looked for in another.  ``db upgrade`` and
+the ``coach`` commands take ``--json``; ``serve`` and ``viewer`` do not: they run until
+stopped, and what they print is a log for a person.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import datetime as dt
+import json
 import os
 import signal
 import socket
 import sys
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from sim.cli import app
+from sim.cli.common import Json, Typer, fail
 
 if TYPE_CHECKING:
+    from sqlmodel import Session
+
     from app.core.config import Settings
+    from app.models import Coach
 
 
 def get_settings() -> Settings:
@@ -25,65 +39,184 @@ def get_settings() -> Settings:
     return settings()
 
 
-class _Console:
-    """Messages go to stderr, unwrapped (URLs stay whole); stdout carries only the token.
-    rich's Console is made on first use, for the same reason as :func:`get_settings`."""
+def say(message: str, style: str | None = None) -> None:
+    """A message for the person at the terminal: stderr, unwrapped (URLs stay whole); stdout
+    carries only what a script reads (a token, or ``--json``).  rich is loaded on first use,
+    for the same reason as :func:`get_settings`."""
+    from rich.console import Console
 
-    def print(self, *args: Any, **kwargs: Any) -> None:
-        from rich.console import Console
-
-        Console(stderr=True, soft_wrap=True).print(*args, **kwargs)
+    Console(stderr=True, soft_wrap=True).print(message, style=style)
 
 
-console = _Console()
-db_app = typer.Typer(no_args_is_help=True, help="Database schema (Alembic migrations).")
-coach_app = typer.Typer(no_args_is_help=True, help="Coach accounts.")
+def using(settings: Settings) -> None:
+    """Say which database the command works on, and warn of a database left at the old
+    default place (``./data``, which depended on the directory a command ran from)."""
+    from app.core.config import abandoned_data_dir
+
+    say(f"database {redact(settings.sqlalchemy_url)}", style="dim")
+    old = abandoned_data_dir(settings)
+    if old is not None:
+        say(
+            f"note: {old} holds a database from an earlier version, which is not used: "
+            f"set DOWNSWING_DATA_DIR={old} to keep using it",
+            style="yellow",
+        )
+
+
+def out_json(payload: Any) -> None:
+    typer.echo(json.dumps(payload, default=_jsonable))
+
+
+def _jsonable(value: object) -> str:
+    if isinstance(value, dt.datetime):
+        return value.isoformat()
+    raise TypeError(f"{type(value).__name__} is not JSON")
+
+
+@contextlib.contextmanager
+def database(settings: Settings, migrate: bool = True) -> Iterator[Session]:
+    """A session on the migrated database; a database that cannot be reached, or a URL that
+    names none, is the one-line error (exit status 2) rather than a traceback."""
+    from sqlalchemy.exc import ArgumentError, OperationalError
+    from sqlmodel import Session
+
+    from app.db import get_engine
+    from app.migrate import upgrade
+
+    try:
+        if migrate:
+            upgrade(settings)
+        with Session(get_engine(settings), expire_on_commit=False) as session:
+            yield session
+    except (OperationalError, ArgumentError) as exc:
+        fail(f"database {redact(settings.sqlalchemy_url)}: {str(exc).splitlines()[0]}")
+
+
+db_app = Typer(no_args_is_help=True, help="Database schema (Alembic migrations).")
+coach_app = Typer(no_args_is_help=True, help="Coach accounts and their API tokens.")
 app.add_typer(db_app, name="db")
 app.add_typer(coach_app, name="coach")
 
 
 @db_app.command("upgrade")
 def db_upgrade(
-    revision: str = typer.Argument("head", help="Alembic revision to upgrade to"),
+    revision: Annotated[
+        str, typer.Argument(metavar="REVISION", help="Alembic revision to upgrade to")
+    ] = "head",
+    as_json: Json = False,
 ) -> None:
     """Apply the migrations to DOWNSWING_DATABASE_URL (default: SQLite under DOWNSWING_DATA_DIR)."""
-    from app.migrate import upgrade
+    from sqlalchemy.exc import ArgumentError, OperationalError
+
+    from app.migrate import current_revision, upgrade
 
     settings = get_settings()
-    upgrade(settings, revision)
-    console.print(f"database at [bold]{_redact(settings.sqlalchemy_url)}[/] is at {revision}")
+    using(settings)
+    try:
+        upgrade(settings, revision)
+        now = current_revision(settings)
+    except (OperationalError, ArgumentError) as exc:
+        fail(f"database {redact(settings.sqlalchemy_url)}: {str(exc).splitlines()[0]}")
+    if as_json:
+        out_json({"database": redact(settings.sqlalchemy_url), "revision": now})
+    else:
+        say(f"database at [bold]{redact(settings.sqlalchemy_url)}[/] is at revision {now}")
+
+
+def _coach_json(coach: Coach, token: str | None = None) -> dict[str, Any]:
+    out: dict[str, Any] = {"id": coach.id, "name": coach.name, "created_at": coach.created_at}
+    if token is not None:
+        out["token"] = token
+    return out
 
 
 @coach_app.command("create")
-def coach_create(name: str = typer.Argument(..., help="the coach's name")) -> None:
+def coach_create(
+    name: Annotated[str, typer.Argument(metavar="NAME", help="the coach's name")],
+    as_json: Json = False,
+) -> None:
     """Create a coach and print his API token (shown only this once)."""
-    from sqlmodel import Session
-
-    from app.db import get_engine
-    from app.migrate import upgrade
-    from app.security import create_coach
+    from app import crud
 
     settings = get_settings()
-    upgrade(settings)
-    with Session(get_engine(settings)) as session:
-        coach, token = create_coach(session, name)
-    console.print(
-        f"coach {coach.id} [bold]{coach.name}[/]; token (keep it, it is not stored):", style="dim"
-    )
-    print(token)
+    using(settings)
+    with database(settings) as session:
+        coach, token = crud.create_coach(session, name)
+    _print_token(coach, token, as_json, "keep it, it is not stored")
+
+
+@coach_app.command("list")
+def coach_list(as_json: Json = False) -> None:
+    """The coaches, oldest first: id, name and when each was created (tokens are not kept)."""
+    from app import crud
+
+    settings = get_settings()
+    using(settings)
+    with database(settings) as session:
+        coaches = crud.list_coaches(session)
+    if as_json:
+        out_json([_coach_json(c) for c in coaches])
+        return
+    if not coaches:
+        say("no coaches yet: `downswing coach create NAME` makes one")
+    for c in coaches:
+        typer.echo(f"{c.id}\t{c.name}\t{c.created_at:%Y-%m-%d %H:%M}")
+
+
+@coach_app.command("rotate")
+def coach_rotate(
+    name: Annotated[str, typer.Argument(metavar="NAME", help="the coach's name")],
+    coach_id: Annotated[
+        int | None,
+        typer.Option("--id", metavar="ID", help="which one, when several coaches share the name"),
+    ] = None,
+    as_json: Json = False,
+) -> None:
+    """Give a coach a new API token (a lost one is replaced; the old one stops working)."""
+    from app import crud
+
+    settings = get_settings()
+    using(settings)
+    with database(settings) as session:
+        found = crud.coaches_named(session, name)
+        if coach_id is not None:
+            found = [c for c in found if c.id == coach_id]
+        if not found:
+            which = f"{name!r}" + ("" if coach_id is None else f" with id {coach_id}")
+            fail(f"no coach {which} (`downswing coach list` shows them)")
+        if len(found) > 1:
+            ids = ", ".join(str(c.id) for c in found)
+            fail(f"{len(found)} coaches are called {name!r} (ids {ids}): choose one with --id")
+        token = crud.rotate_token(session, found[0])
+    _print_token(found[0], token, as_json, "the old one no longer works; keep this one")
+
+
+def _print_token(coach: Coach, token: str, as_json: bool, note: str) -> None:
+    if as_json:
+        out_json(_coach_json(coach, token))
+        return
+    say(f"coach {coach.id} [bold]{coach.name}[/]; token ({note}):", style="dim")
+    typer.echo(token)  # stdout holds the token alone: TOKEN=$(downswing coach create NAME)
 
 
 @app.command()
 def serve(
-    host: str = typer.Option("127.0.0.1", help="interface for the API, dashboard and viewer"),
-    port: int = typer.Option(8000, help="port of the API and dashboard"),
-    workers: int = typer.Option(1, min=1, help="Celery worker processes to run beside the API"),
-    viewer: bool = typer.Option(True, help="start the viser 3-D viewer"),
+    host: Annotated[
+        str,
+        typer.Option(metavar="HOST", help="interface for the API, dashboard and viewer"),
+    ] = "127.0.0.1",
+    port: Annotated[int, typer.Option(metavar="PORT", help="port of the API and dashboard")] = 8000,
+    workers: Annotated[
+        int,
+        typer.Option(metavar="N", min=1, help="Celery worker processes to run beside the API"),
+    ] = 1,
+    viewer: Annotated[bool, typer.Option(help="start the viser 3-D viewer")] = True,
 ) -> None:
     """Start API + dashboard, a Celery worker and the 3-D viewer on one machine.
 
-    With no DOWNSWING_* settings everything lives under ./data: SQLite database, embedded broker,
-    the key that signs viewer links.  Ctrl-C (or SIGTERM) stops all of it.
+    With no DOWNSWING_* settings everything lives in the per-user data directory
+    (DOWNSWING_DATA_DIR; the first line printed names the database): SQLite database, embedded
+    broker, the key that signs viewer links.  Ctrl-C (or SIGTERM) stops all of it.
     """
     import uvicorn
 
@@ -96,11 +229,18 @@ def serve(
     supervisor.install_signal_handlers()
     try:
         settings = get_settings()
+        using(settings)
+        say(f"broker {redact(settings.broker_url)}", style="dim")
         upgrade(settings)
         if viewer and settings.viewer_port == 0:
             settings = settings.model_copy(update={"viewer_port": _free_port(host)})
         viewer_secret(settings)  # made once here, before the API and the viewer both need it
-        env = {**os.environ, "DOWNSWING_VIEWER_PORT": str(settings.viewer_port)}
+        # The children read the same settings: the data directory as resolved here above all.
+        env = {
+            **os.environ,
+            "DOWNSWING_DATA_DIR": str(settings.data_dir),
+            "DOWNSWING_VIEWER_PORT": str(settings.viewer_port),
+        }
         supervisor.start(
             Child(
                 "worker",
@@ -128,17 +268,14 @@ def serve(
         api = create_app(settings)
         shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
         base = f"http://{shown}:{port}"
-        console.print(f"[bold]downswing[/] API       {base}/api/v1   (docs {base}/api/v1/docs)")
-        console.print(f"[bold]downswing[/] dashboard {base}/dashboard/")
+        say(f"[bold]downswing[/] API       {base}/api/v1   (docs {base}/api/v1/docs)")
+        say(f"[bold]downswing[/] dashboard {base}/dashboard/")
         if viewer:
-            console.print(
+            say(
                 f"[bold]downswing[/] viewer    http://{shown}:{settings.viewer_port}/"
                 "   (open a swing's 3-D view from the dashboard)"
             )
-        console.print(
-            f"database {_redact(settings.sqlalchemy_url)}; broker {_redact(settings.broker_url)}"
-        )
-        console.print("no coach yet? `downswing coach create NAME` prints a token", style="dim")
+        say("no coach yet? `downswing coach create NAME` prints a token", style="dim")
         supervisor.serve(
             uvicorn.Server(uvicorn.Config(api, host=host, port=port, log_level="info"))
         )
@@ -147,14 +284,19 @@ def serve(
     finally:
         supervisor.stop()
     if supervisor.failed:
-        console.print(f"[red]error:[/] {supervisor.failed}")
+        say(f"[red]error:[/] {supervisor.failed}")
         raise typer.Exit(1)
 
 
 @app.command("viewer")
 def viewer_command(
-    host: str = typer.Option("127.0.0.1", help="interface to bind (0.0.0.0: every interface)"),
-    port: int = typer.Option(None, help="port to bind [default: DOWNSWING_VIEWER_PORT]"),
+    host: Annotated[
+        str, typer.Option(metavar="HOST", help="interface to bind (0.0.0.0: every interface)")
+    ] = "127.0.0.1",
+    port: Annotated[
+        int | None,
+        typer.Option(metavar="PORT", help="port to bind [default: DOWNSWING_VIEWER_PORT]"),
+    ] = None,
 ) -> None:
     """Run the 3-D viewer service: it opens the signed links the dashboard hands out.
 
@@ -167,14 +309,15 @@ def viewer_command(
     from app.viewer.server import start_viewer
 
     settings = get_settings()
+    using(settings)
     viewer_secret(settings)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())
     handle = start_viewer(settings, host=host, port=port)
-    console.print(f"[bold]downswing[/] viewer on {host}:{handle.port}")
+    say(f"[bold]downswing[/] viewer on {host}:{handle.port}")
     try:
-        while not stop.wait(0.5):
+        while not stop.wait(0.5):  # woken by the signal handlers above
             pass
     finally:
         handle.stop()
@@ -188,16 +331,18 @@ _downswing = [sys.executable, "-m", "app.cli"]
 def _free_port(host: str) -> int:
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
         s.bind((host, 0))
-        return s.getsockname()[1]
+        port: int = s.getsockname()[1]
+        return port
 
 
-def _redact(url: str) -> str:
+def redact(url: str) -> str:
     """The URL without its password, for printing."""
     from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
 
     try:
         return make_url(url).render_as_string(hide_password=True)
-    except Exception:  # noqa: BLE001 - a redis:// URL is not an SQLAlchemy one
+    except (ArgumentError, ValueError):  # not an SQLAlchemy URL
         from urllib.parse import urlsplit
 
         parts = urlsplit(url)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request, status
@@ -12,6 +13,7 @@ from sqlalchemy.exc import OperationalError
 from app.api import docs
 from app.api.errors import install_handlers
 from app.api.routes import coaches, golfers, health, jobs, swings
+from app.core.celery import make_celery
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
 from app.web_security import WebSecurity
@@ -25,7 +27,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
 
     @asynccontextmanager
-    async def lifespan(_app: FastAPI):
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         if settings.auto_migrate:
             from app.migrate import upgrade
 
@@ -42,8 +44,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         docs_url=None,  # app.api.docs serves it from local assets
         redoc_url=None,
     )
-    from worker.celery_app import make_celery
-
     app.state.settings = settings
     app.state.celery = make_celery(settings)
     app.add_middleware(BodySizeLimit, limit=settings.max_body_bytes)

@@ -18,6 +18,16 @@ def alembic_config(settings: Settings) -> Config:
     return cfg
 
 
+def current_revision(settings: Settings) -> str | None:
+    """The revision the database is at (None: not migrated at all)."""
+    from alembic.runtime.migration import MigrationContext
+
+    from app.db import get_engine
+
+    with get_engine(settings).connect() as connection:
+        return MigrationContext.configure(connection).get_current_revision()
+
+
 def upgrade(settings: Settings, revision: str = "head") -> None:
     from app.db import get_engine
 

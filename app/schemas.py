@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import datetime as dt
 import re
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias
 
 from pydantic import (
     AfterValidator,
@@ -51,10 +51,16 @@ def _text_type(max_length: int, min_length: int = 0, paragraphs: bool = False) -
     ]
 
 
-Name = _text_type(200, min_length=1)
-Club = _text_type(40)
-Label = _text_type(200)
-Notes = _text_type(10_000, paragraphs=True)
+if TYPE_CHECKING:  # to the type checker they are strings; the checks are pydantic's
+    Name: TypeAlias = str
+    Club: TypeAlias = str
+    Label: TypeAlias = str
+    Notes: TypeAlias = str
+else:
+    Name = _text_type(200, min_length=1)
+    Club = _text_type(40)
+    Label = _text_type(200)
+    Notes = _text_type(10_000, paragraphs=True)
 
 
 def _iso_date(value: object) -> object:

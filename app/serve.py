@@ -25,6 +25,10 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import uvicorn
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +58,7 @@ class Child:
     name: str
     argv: Sequence[str]
     grace: float  # seconds between SIGTERM and SIGKILL
-    proc: subprocess.Popen = field(init=False)
+    proc: subprocess.Popen[bytes] = field(init=False)
 
     def start(self, env: dict[str, str]) -> Child:
         self.proc = subprocess.Popen(
@@ -81,7 +85,7 @@ class Supervisor:
 
     def __init__(self) -> None:
         self.children: list[Child] = []
-        self.server = None  # the uvicorn.Server, once it runs
+        self.server: uvicorn.Server | None = None  # once it runs
         self.stopping = False
         self.failed: str | None = None
         self._hurry = threading.Event()
@@ -118,7 +122,7 @@ class Supervisor:
         if self.server is not None:
             self.server.should_exit = True
 
-    def serve(self, server) -> None:
+    def serve(self, server: uvicorn.Server) -> None:
         """Run ``server`` (a uvicorn.Server) until a signal or a child's death stops it."""
         self.server = server
         if self.failed is None:

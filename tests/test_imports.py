@@ -6,9 +6,10 @@ except those under ``if TYPE_CHECKING:``, which never run; importing a module fr
 package also runs the package's ``__init__``, and counts as importing it.  The runtime checks
 import in a fresh interpreter, so that what this test session has loaded plays no part.
 
-Holding ``app`` and ``worker`` to the same rules is one line each: add them to ACYCLIC (they
-have no cycle today), and ``"app": ("worker",)`` to FORBIDDEN (today ``app.main`` imports
-``worker.celery_app``).
+``app`` and ``worker`` are held to the same rules: no cycle, and ``app`` never imports
+``worker`` (it sends jobs by task name, :mod:`app.jobs`).  Inside ``app``, the rooms meet only
+through what they share (``app.crud``, ``app.models``, ``app.core`` ...): the viewer imports
+neither the dashboard nor the API routes, and the query layer none of the rooms that use it.
 """
 
 from __future__ import annotations
@@ -26,9 +27,15 @@ from tests.conftest import ROOT
 
 PACKAGES = ("sim", "app", "worker")
 #: Packages whose modules may take part in no import cycle.
-ACYCLIC = ("sim",)
-#: Packages a package must never import, directly or lazily.
-FORBIDDEN = {"sim": ("app", "worker")}
+ACYCLIC = ("sim", "app", "worker")
+#: Packages (or modules) a package must never import, directly or lazily.
+FORBIDDEN = {
+    "sim": ("app", "worker"),
+    "app": ("worker",),
+    "app.viewer": ("app.dashboard", "app.api"),
+    "app.crud": ("app.api", "app.dashboard", "app.viewer"),
+    "app.api": ("app.dashboard", "app.viewer"),
+}
 #: What ``import sim`` must not load: the CLI's and the service's libraries.
 NOT_FOR_A_LIBRARY = ("typer", "rich", "fastapi", "sqlalchemy", "celery")
 
@@ -186,15 +193,20 @@ def test_no_import_cycles() -> None:
     assert not bad, "import cycles: " + "; ".join(" ↔ ".join(c) for c in bad)
 
 
+def _within(name: str, package: str) -> bool:
+    return name == package or name.startswith(package + ".")
+
+
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
 def test_no_upward_imports(package: str) -> None:
-    """``sim`` imports neither ``app`` nor ``worker``, not even for type checking."""
+    """``sim`` imports neither ``app`` nor ``worker``, and ``app`` not ``worker``, not even for
+    type checking."""
     bad = sorted(
         f"{name} imports {target}"
         for name, path in MODULES.items()
-        if name.split(".")[0] == package
+        if _within(name, package)
         for target in imported(name, path, type_checking=True)
-        if target.split(".")[0] in FORBIDDEN[package]
+        if any(_within(target, no) for no in FORBIDDEN[package])
     )
     assert not bad, "; ".join(bad)
 

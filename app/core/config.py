@@ -1,19 +1,39 @@
-"""Service settings, read from ``DOWNSWING_*`` environment variables (and a ``.env`` file)."""
+"""Service settings, read from ``DOWNSWING_*`` environment variables (and a ``.env`` file in
+the current directory).
+
+Where the data lives does not depend on the directory a command runs from: the default data
+directory is the per-user one (``platformdirs``: ``$XDG_DATA_HOME/downswing``, by default
+``~/.local/share/downswing`` on Linux), and a relative ``DOWNSWING_DATA_DIR`` is made absolute
+when the settings are read.  So ``downswing coach create`` run anywhere writes to the database
+``downswing serve`` reads, and serve's children inherit the same absolute path.
+"""
 
 from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
 
+import platformdirs
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+APP_NAME = "downswing"
+#: Where versions before 0.2 kept their data by default: ./data of the current directory.
+OLD_DEFAULT_DATA_DIR = Path("data")
+
+
+def default_data_dir() -> Path:
+    """The per-user data directory (``$XDG_DATA_HOME/downswing`` on Linux)."""
+    return Path(platformdirs.user_data_dir(APP_NAME, appauthor=False))
 
 
 class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="DOWNSWING_", env_file=".env", extra="ignore")
 
     data_dir: Path = Field(
-        Path("data"), description="SQLite database and embedded broker live here"
+        default_factory=default_data_dir,
+        description="SQLite database, embedded broker and viewer-link key live here; "
+        "default the per-user data directory",
     )
     database_url: str | None = Field(
         None, description="SQLAlchemy URL; default a SQLite file data_dir/downswing.sqlite"
@@ -54,6 +74,11 @@ class Settings(BaseSettings):
         12 * 3600.0, gt=0, description="seconds a 3-D viewer link stays valid"
     )
 
+    @field_validator("data_dir")
+    @classmethod
+    def _absolute(cls, value: Path) -> Path:
+        return value.expanduser().absolute()
+
     @field_validator("viewer_public_url", "viewer_secret", mode="before")
     @classmethod
     def _blank_is_unset(cls, value: object) -> object:
@@ -79,7 +104,7 @@ class Settings(BaseSettings):
     def broker_url(self) -> str:
         if self.redis_url:
             return self.redis_url
-        # kombu's SQLAlchemy transport (see worker/transport.py) on a SQLite file.
+        # kombu's SQLAlchemy transport (see app/core/celery.py) on a SQLite file.
         return f"downswing-sqla+sqlite:///{(self.data_dir / 'broker.sqlite').resolve()}"
 
     @property
@@ -98,3 +123,14 @@ class Settings(BaseSettings):
 @lru_cache
 def get_settings() -> Settings:
     return Settings()
+
+
+def abandoned_data_dir(settings: Settings, cwd: Path | None = None) -> Path | None:
+    """``./data`` of the current directory if it holds a database of an earlier version (whose
+    default it was) while these settings use another; None otherwise."""
+    if settings.database_url or "data_dir" in settings.model_fields_set:
+        return None
+    old = ((cwd or Path.cwd()) / OLD_DEFAULT_DATA_DIR).absolute()
+    if (old / "downswing.sqlite").is_file() and old != settings.data_dir:
+        return old
+    return None

@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_pdf import FigureCanvasPdf
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.typing import RcKeyType
 
 from app.dashboard.charts import BLUE, GREEN, ORANGE, nice_ticks
 from app.report.data import ReportData, unit_text
@@ -31,7 +32,7 @@ STRENGTH_STYLE = (
     ("tau_amx", "τ_amx arms", ORANGE, "s"),
     ("tau_wmx", "τ_wmx wrists", GREEN, "D"),
 )
-RC = {
+RC: dict[RcKeyType, Any] = {
     "font.family": "DejaVu Sans",
     "font.size": 8,
     "axes.edgecolor": "#9aa3b2",
@@ -262,8 +263,8 @@ def _trend_axes(ax: Axes, data: ReportData) -> None:
     span = max(days) - min(days)
     pad = max(0.5, 0.08 * span)
     ax.set_xlim(min(days) - pad, max(days) + pad)
-    values = [v for s in data.trend for v in s.strengths.values() if v is not None]
-    _nice_y(ax, 0.0, max(values, default=1.0))
+    drawn = [v for s in data.trend for v in s.strengths.values() if v is not None]
+    _nice_y(ax, 0.0, max(drawn, default=1.0))
     ticks = sorted(set(days))
     ax.set_xticks(ticks if len(ticks) <= 8 else ticks[:: max(1, len(ticks) // 6)])
     fmt = "%d %b %Y" if single else "%d %b"

@@ -18,6 +18,7 @@ import secrets
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeGuard
 
 from itsdangerous import BadSignature, URLSafeSerializer
 
@@ -92,10 +93,14 @@ def verify(settings: Settings, token: str, now: float | None = None) -> Grant | 
     if not isinstance(data, dict):
         return None
     coach, swing, expires = data.get("c"), data.get("s"), data.get("e")
-    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (coach, swing, expires)):
-        return None
-    grant = Grant(coach, swing, float(expires))
-    return grant if grant.live(now) else None
+    if _whole(coach) and _whole(swing) and _whole(expires):
+        grant = Grant(coach, swing, float(expires))
+        return grant if grant.live(now) else None
+    return None
+
+
+def _whole(value: object) -> TypeGuard[int]:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def link(settings: Settings, token: str, host: str | None) -> str:

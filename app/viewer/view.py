@@ -380,12 +380,12 @@ class SwingView:
             # Re-frame only when what is shown moved or changed, so a coach's own orbiting is
             # kept across unrelated toggles (trace, plane).
             points = self.shown_points()
-            box = (points.min(axis=0), points.max(axis=0))
+            bounds = (points.min(axis=0), points.max(axis=0))
             if self._framed is None or not (
-                np.allclose(box[0], self._framed[0]) and np.allclose(box[1], self._framed[1])
+                np.allclose(bounds[0], self._framed[0]) and np.allclose(bounds[1], self._framed[1])
             ):
                 self._frame_camera(points)
-                self._framed = box
+                self._framed = bounds
 
     # -- playback ------------------------------------------------------------------------
     def show(self, t: float, force_plots: bool = False) -> None:
@@ -419,7 +419,9 @@ class SwingView:
                 t = 0.0
             else:
                 t, self.playing = self.scene.t_end, False
-        self.time.value = t  # runs the slider's callback, which shows the frame
+        # Runs the slider's callback, which shows the frame.  (viser 1.1.1's slider props declare
+        # ``value`` read-only; the handle's own setter is the one that runs.)
+        self.time.value = t  # type: ignore[misc]
 
     def head_position(self, index: int = 0) -> np.ndarray:
         """Where motion ``index``'s club head is drawn now (lab, without the layout offset)."""

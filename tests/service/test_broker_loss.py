@@ -19,11 +19,11 @@ import pytest
 import redis
 from sqlmodel import Session
 
+from app.core.celery import make_celery
 from app.db import get_engine
 from app.models import Job
 from tests.conftest import require_service, service_env
 from tests.service.conftest import Api, swing_csv
-from worker.celery_app import make_celery
 from worker.reconciler import messages_in_broker, reconcile
 
 
