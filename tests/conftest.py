@@ -1,40 +1,32 @@
-"""Shared test helpers: real services or a visible skip, and real Celery worker processes.
-
-Tests that need a server (PostgreSQL, Redis, a browser, docker-compose) call
-:func:`require_service`: without the server they skip and say why, but under
-``DOWNSWING_REQUIRE_SERVICES=1`` (CI) they fail instead, so a missing server is never silent.
-"""
+"""Fixtures every test directory shares: PostgreSQL in a private schema, Redis, the service on
+each backend, real Celery workers (helpers in :mod:`tests.utils`), and markers by place."""
 
 from __future__ import annotations
 
 import os
 import secrets
-import signal
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_DATABASE_URL = "postgresql+psycopg://postgres@127.0.0.1:5432/test"
-DEFAULT_REDIS_URL = "redis://127.0.0.1:6379/0"
+from tests.utils.services import (
+    DEFAULT_DATABASE_URL,
+    DEFAULT_REDIS_URL,
+    ROOT,
+    Worker,
+    require_service,
+    service_env,
+)
 
 
-def services_required() -> bool:
-    return os.environ.get("DOWNSWING_REQUIRE_SERVICES") == "1"
+def pytest_configure(config: pytest.Config) -> None:
+    """Nothing a test runs may touch the per-user data directory: the default one (settings
+    read without DOWNSWING_DATA_DIR) is a private temporary directory for the session."""
+    import tempfile
 
-
-def require_service(name: str, available: bool, reason: str = "") -> None:
-    """Skip (or, under DOWNSWING_REQUIRE_SERVICES=1, fail) when ``name`` is not available."""
-    if available:
-        return
-    message = f"{name} not available" + (f": {reason}" if reason else "")
-    if services_required():
-        pytest.fail(message + " (DOWNSWING_REQUIRE_SERVICES=1)", pytrace=False)
-    pytest.skip(message)
+    home = Path(tempfile.mkdtemp(prefix="downswing-xdg-"))
+    os.environ["XDG_DATA_HOME"] = str(home)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -87,35 +79,6 @@ def redis_url() -> str:
     return url
 
 
-# -- service configurations ----------------------------------------------------------------------
-def service_env(
-    data_dir: Path, database_url: str | None = None, redis_url: str | None = None, **extra: str
-) -> dict[str, str]:
-    """DOWNSWING_* variables for one service instance (API settings and worker processes)."""
-    env = {
-        "DOWNSWING_DATA_DIR": str(data_dir),
-        "DOWNSWING_ADMIN_TOKEN": "admin-" + secrets.token_hex(8),
-        # A queue of its own, so concurrent test sessions on one Redis never take each other's jobs.
-        "DOWNSWING_QUEUE": f"test-{os.getpid()}-{secrets.token_hex(3)}",
-        "DOWNSWING_HEARTBEAT_INTERVAL": "1",
-        "DOWNSWING_STALE_AFTER": "6",
-        **extra,
-    }
-    if database_url:
-        env["DOWNSWING_DATABASE_URL"] = database_url
-    if redis_url:
-        env["DOWNSWING_REDIS_URL"] = redis_url
-    return env
-
-
-def settings_from(env: dict[str, str]):
-    from app.core.config import Settings
-
-    return Settings(
-        _env_file=None, **{k.removeprefix("DOWNSWING_").lower(): v for k, v in env.items()}
-    )
-
-
 @pytest.fixture(params=["embedded", "postgres+redis"])
 def backend_env(request, tmp_path) -> dict[str, str]:
     """Service environment on the laptop defaults and on PostgreSQL + Redis."""
@@ -126,73 +89,6 @@ def backend_env(request, tmp_path) -> dict[str, str]:
         request.getfixturevalue("postgres_url"),
         request.getfixturevalue("redis_url"),
     )
-
-
-# -- a real Celery worker process -----------------------------------------------------------------
-class Worker:
-    """``celery -A worker.celery_app worker`` in its own process group, logging to a file."""
-
-    def __init__(
-        self, env: dict[str, str], log: Path, name: str = "w1", concurrency: int = 1
-    ) -> None:
-        self.log = log
-        self._fh = open(log, "ab")
-        self.proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "celery",
-                "-A",
-                "worker.celery_app",
-                "worker",
-                "--loglevel=INFO",
-                f"--concurrency={concurrency}",
-                "-n",
-                f"{name}@%h",
-                "--without-gossip",
-                "--without-mingle",
-            ],
-            cwd=ROOT,
-            env={**os.environ, **env},
-            stdout=self._fh,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,  # its own process group: kill() takes the pool children too
-        )
-
-    def wait_ready(self, timeout: float = 60) -> Worker:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                raise RuntimeError(
-                    f"worker exited with {self.proc.returncode}:\n{self.log.read_text()}"
-                )
-            if " ready." in self.log.read_text(errors="replace"):
-                return self
-            time.sleep(0.1)
-        raise TimeoutError(f"worker not ready after {timeout} s:\n{self.log.read_text()}")
-
-    def kill(self) -> None:
-        """SIGKILL the whole worker (main process and pool): a machine that lost power."""
-        os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc.wait(10)
-        self._fh.close()
-
-    def pause(self) -> None:
-        """SIGSTOP the whole worker: its job freezes wherever it is, still 'running'."""
-        os.killpg(self.proc.pid, signal.SIGSTOP)
-
-    def resume(self) -> None:
-        os.killpg(self.proc.pid, signal.SIGCONT)
-
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)  # warm shutdown; the main process stops its pool
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(10)
-        self._fh.close()
 
 
 @pytest.fixture

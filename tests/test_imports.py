@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT
+from tests.utils.services import ROOT
 
 PACKAGES = ("sim", "app", "worker")
 #: Packages whose modules may take part in no import cycle.

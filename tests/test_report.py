@@ -17,7 +17,7 @@ from sim.cues import coaching_cues
 from sim.optimize import optimize
 from sim.presets import preset
 from sim.sequence import kinematic_sequence
-from tests.conftest import ROOT
+from tests.utils.services import ROOT
 
 ARTIFACTS = ROOT / "artifacts"
 

@@ -11,33 +11,24 @@ from __future__ import annotations
 import os
 import tempfile
 import threading
-import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
-import numpy as np
 import pytest
 
-from tests.conftest import ROOT, Worker, require_service, service_env, settings_from
-
-CHROMIUM = "/usr/bin/chromium"
-# VISER.md: the flags that run WebGL 2 in software (SwiftShader) in headless Chromium here.
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
-ARTIFACTS = ROOT / "artifacts"
-# The paper's near-optimal G. M. Hunt (only tau_a1 and t_w free, section 3(b)): 57.21 m/s.
-GMH_NEAR_OPTIMAL = {"tau_a1": 2712.0, "t_w": 0.1215}
+from tests.utils.browser import (
+    ARTIFACTS,
+    CHROMIUM,
+    CHROMIUM_FLAGS,
+    Service,
+    gmh_histories,
+    recording_csv,
+    run_job,
+    scene_of_gmh,
+)
+from tests.utils.services import Worker, require_service, service_env, settings_from
+from tests.utils.wait import wait_for
 
 
 @pytest.fixture(scope="session")
@@ -72,49 +63,9 @@ def page(browser):
     page.close()
 
 
-# -- real swing data ---------------------------------------------------------------------------
-def gmh_histories() -> tuple[dict, dict, dict]:
-    """(fitted-vector result, near-optimal result, recording columns) of G. M. Hunt from sim."""
-    from sim.presets import preset
-    from sim.simulate import simulate
-
-    model, params = preset("gmh")
-    best = simulate(model, params, sample=0.002).to_dict()
-    optimal = simulate(model, {**params, **GMH_NEAR_OPTIMAL}, sample=0.002).to_dict()
-    rec = simulate(model, params, sample=0.01).to_dict()["history"]
-    rng = np.random.default_rng(5)
-    # The recording stops before impact, as a real one does (docs/model.md, "Identification").
-    keep = np.asarray(rec["t"]) < best["impact_time"] - 0.003
-    cols = {"t": np.asarray(rec["t"])[keep]}
-    for out, (y, z) in {"wrist": ("wrist_y", "wrist_z"), "club": ("head_y", "head_z")}.items():
-        for axis, key in (("y", y), ("z", z)):
-            cols[f"{out}_{axis}"] = np.asarray(rec[key])[keep] + rng.normal(0.0, 0.002, keep.sum())
-    return best, optimal, cols
-
-
-def recording_csv(cols: dict[str, np.ndarray]) -> str:
-    names = ["t", "wrist_y", "wrist_z", "club_y", "club_z"]
-    rows = [",".join(f"{cols[n][i]:.5f}" for n in names) for i in range(len(cols["t"]))]
-    return "\n".join([",".join(names), *rows]) + "\n"
-
-
 @pytest.fixture(scope="session")
 def gmh() -> tuple[dict, dict, dict]:
     return gmh_histories()
-
-
-# -- the viewer on its own ---------------------------------------------------------------------
-def scene_of_gmh(gmh, title: str):
-    """The viewer's scene of G. M. Hunt's fitted and near-optimal swings, under ``title``."""
-    from app.viewer.scene import build_scene
-
-    best, optimal, cols = gmh
-    recording = {
-        "t": cols["t"],
-        "wrist": np.c_[cols["wrist_y"], cols["wrist_z"]],
-        "club": np.c_[cols["club_y"], cols["club_z"]],
-    }
-    return build_scene(title, best["parameters"]["phi"], recording, best, optimal)
 
 
 @pytest.fixture(scope="module")
@@ -140,56 +91,6 @@ def viewer(gmh, tmp_path_factory):
     handle.scenes = scenes
     yield handle
     handle.stop()
-
-
-def colour_pixels(img: np.ndarray, rgb: tuple[int, int, int], tol: int = 30) -> int:
-    """How many pixels of an RGB(A) image lie within ``tol`` of ``rgb`` in every channel."""
-    return int((np.abs(img[..., :3].astype(int) - np.array(rgb)).max(axis=-1) <= tol).sum())
-
-
-def wait_for(predicate, timeout: float = 20.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-
-
-# -- the whole service, served over HTTP with a real worker -------------------------------------
-@dataclass
-class Service:
-    base: str
-    settings: object
-    token: str
-    other_token: str
-    golfer_id: int
-    swing_id: int
-    other_swing_id: int
-    fit: dict | None
-    optimize: dict | None
-    app: object
-    viewer: object  # the viewer service (app.viewer.server.ViewerHandle), here in-process
-
-    def api(self, token: str | None = None) -> httpx.Client:
-        return httpx.Client(
-            base_url=self.base + "/api/v1",
-            headers={"Authorization": f"Bearer {token or self.token}"},
-            timeout=30,
-        )
-
-
-def _run_job(client: httpx.Client, swing_id: int, spec: dict, timeout: float) -> dict:
-    job = client.post(f"/swings/{swing_id}/jobs", json=spec).raise_for_status().json()
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        job = client.get(f"/jobs/{job['id']}").raise_for_status().json()
-        if job["status"] in ("succeeded", "failed", "cancelled"):
-            break
-        time.sleep(0.5)
-    assert job["status"] == "succeeded", f"{spec['kind']} job did not succeed: {job}"
-    return client.get(f"/jobs/{job['id']}/result").raise_for_status().json()["data"]
 
 
 @pytest.fixture(scope="session")
@@ -254,8 +155,8 @@ def service(gmh, tmp_path_factory) -> Iterator[Service]:
         with httpx.Client(
             base_url=base + "/api/v1", headers={"Authorization": f"Bearer {token}"}
         ) as c:
-            fit = _run_job(c, swing_ids[0][1], {"kind": "fit", "time_budget": 40}, timeout=90)
-            optimize = _run_job(
+            fit = run_job(c, swing_ids[0][1], {"kind": "fit", "time_budget": 40}, timeout=90)
+            optimize = run_job(
                 c,
                 swing_ids[0][1],
                 {"kind": "optimize", "free": "paper", "time_budget": 20},

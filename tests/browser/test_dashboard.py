@@ -14,7 +14,8 @@ from app.db import get_engine
 from app.models import Job, JobStatus, Result, Swing, utcnow
 from app.viewer.scene import SEGMENTS
 from app.viewer.view import PALETTES, RECORDED_COLOUR
-from tests.browser.conftest import colour_pixels, recording_csv, wait_for
+from tests.utils.browser import colour_pixels, recording_csv
+from tests.utils.wait import wait_for
 
 
 def test_login_is_required_and_the_cookie_is_httponly(service):

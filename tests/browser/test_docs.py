@@ -11,8 +11,8 @@ import pytest
 import uvicorn
 
 from app.web_security import CSP
-from tests.browser.conftest import wait_for
-from tests.conftest import service_env, settings_from
+from tests.utils.services import service_env, settings_from
+from tests.utils.wait import wait_for
 
 
 @pytest.fixture(scope="module")

@@ -1,17 +1,38 @@
-"""The viser viewer in headless Chromium: connects, draws the chain, scrubs, plays, keeps out strangers."""
+"""The viser viewer in headless Chromium: connects, draws the chain, scrubs, plays, keeps out strangers.
+
+A change made in Python reaches the browser's frame some time later (websocket, React, a
+software-rendered WebGL frame).  The tests never sleep for that: they render again until the
+frame shows what the change should show (:func:`render_until`), and fail if it never does.
+"""
 
 from __future__ import annotations
 
-import time
+from collections.abc import Callable
 
 import imageio.v3 as iio
 import numpy as np
 
 from app.viewer.scene import SEGMENTS
 from app.viewer.view import PALETTES
-from tests.browser.conftest import colour_pixels, wait_for
+from tests.utils.browser import colour_pixels
+from tests.utils.wait import wait_for
 
 RENDER = (540, 720)
+
+
+def render_until(view, shows: Callable[[np.ndarray], bool], what: str) -> np.ndarray:
+    """The first of the client's renders (about a second each in software) that ``shows``."""
+
+    def frame() -> list[np.ndarray]:
+        img = view.client.get_render(*RENDER, transport_format="png")
+        return [img] if shows(img) else []
+
+    return wait_for(frame, what=what, interval=0.0)[0]
+
+
+def fitted_counts(img: np.ndarray) -> dict[str, int]:
+    """Pixels of each fitted segment's colour."""
+    return {name: colour_pixels(img, rgb) for name, rgb in zip(SEGMENTS, PALETTES["fitted"])}
 
 
 def open_view(page, viewer, swing_id: int = 7, coach_id: int = 1):
@@ -28,8 +49,11 @@ def open_view(page, viewer, swing_id: int = 7, coach_id: int = 1):
 def test_viewer_connects_and_draws_the_chain(page, viewer, artifacts):
     view = open_view(page, viewer)
     view.time.value = 0.12  # mid-downswing: every segment is clear of the others
-    time.sleep(1.0)
-    both = view.client.get_render(*RENDER, transport_format="png")
+    both = render_until(
+        view,
+        lambda img: img[..., :3].std() > 5 and colour_pixels(img, PALETTES["near-optimal"][1]) > 30,
+        "a frame with the near-optimal arms drawn",
+    )
     assert both.shape[:2] == RENDER and both[..., :3].std() > 5, "the render is blank"
     page.screenshot(path=str(artifacts / "viewer-overlay.png"))
     iio.imwrite(artifacts / "viewer-render-overlay.png", both)
@@ -39,9 +63,15 @@ def test_viewer_connects_and_draws_the_chain(page, viewer, artifacts):
     # The near-optimal swing overlays the fitted one (same shoulders early on): hide it to see
     # every fitted segment, and its own colours leave the frame.
     view.toggles[1].value = False
-    time.sleep(0.8)
-    fitted = view.client.get_render(*RENDER, transport_format="png")
-    counts = {name: colour_pixels(fitted, rgb) for name, rgb in zip(SEGMENTS, PALETTES["fitted"])}
+    fitted = render_until(
+        view,
+        lambda img: (
+            colour_pixels(img, PALETTES["near-optimal"][1]) < 0.2 * near_arms
+            and min(fitted_counts(img).values()) > 30
+        ),
+        "the near-optimal swing to leave the frame and every fitted segment to show",
+    )
+    counts = fitted_counts(fitted)
     for name, n in counts.items():
         assert n > 30, f"fitted {name} not visible: {counts}"
     red = (
@@ -54,21 +84,29 @@ def test_viewer_connects_and_draws_the_chain(page, viewer, artifacts):
 
 def test_scrubbing_in_the_page_moves_the_club(page, viewer, artifacts):
     view = open_view(page, viewer)
-    time.sleep(0.8)
     head0 = view.head_position()
-    before = view.client.get_render(*RENDER, transport_format="png")
+    # At the top both swings coincide, one hiding the other: either's arms show the chain.
+    before = render_until(
+        view,
+        lambda img: max(colour_pixels(img, p[1]) for p in PALETTES.values()) > 30,
+        "the chain to be drawn",
+    )
     # Type a time into the slider's number box, as a coach would.
     box = page.locator("input.mantine-NumberInput-input").first  # the time slider's number box
     box.fill("0.22")
     box.press("Enter")
     wait_for(lambda: abs(view.time.value - 0.22) < 1e-6, what="the slider value to reach Python")
-    time.sleep(0.8)
-    head1 = view.head_position()
-    assert np.linalg.norm(head1 - head0) > 0.5, "the club head did not move"
+    head1 = wait_for(
+        lambda: (h := view.head_position()) is not None and np.linalg.norm(h - head0) > 0.5 and [h],
+        what="the club head to move",
+    )[0]
     motion = view.scene.motions[0]
     np.testing.assert_allclose(head1, motion.points[motion.index_at(0.22), 4], atol=1e-6)
-    after = view.client.get_render(*RENDER, transport_format="png")
-    assert np.abs(after.astype(int) - before.astype(int)).sum() > 1000
+    render_until(
+        view,
+        lambda img: np.abs(img.astype(int) - before.astype(int)).sum() > 1000,
+        "the frame to show the club moved",
+    )
     page.screenshot(path=str(artifacts / "viewer-scrubbed.png"))
 
 
@@ -79,16 +117,20 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
     wait_for(lambda: view.playing, what="Play to reach Python")
     t0 = view.time.value
     a = view.client.get_render(*RENDER, transport_format="png")
-    time.sleep(0.4)
-    b = view.client.get_render(*RENDER, transport_format="png")
-    assert view.time.value != t0
-    assert np.abs(a.astype(int) - b.astype(int)).sum() > 1000, (
-        "two frames of a playing swing are identical"
+    # Two frames of a playing swing differ (each render takes ~1 s: the swing has moved).
+    render_until(
+        view,
+        lambda img: np.abs(a.astype(int) - img.astype(int)).sum() > 1000,
+        "a later frame of the playing swing that differs from the first",
     )
+    assert view.time.value != t0
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not view.playing, what="Pause to reach Python")
     paused = view.time.value
-    time.sleep(0.3)
+    # The playback loop goes on ticking while paused (each tick stamps its time): after
+    # several ticks, the time has not moved.
+    ticks: set[float] = set()
+    wait_for(lambda: ticks.add(view._last_tick) or len(ticks) > 5, what="playback ticks")
     assert view.time.value == paused
 
     # Mid-downswing every segment of both chains is clear of the others.
@@ -105,7 +147,16 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
         lambda: np.linalg.norm(view.client.camera.look_at - overlay_pose[1]) > 0.3,
         what="the client's camera to re-frame",
     )
-    time.sleep(0.8)
+    panel = page.get_by_test_id("floating-panel").bounding_box()
+    panel_u = 2 * panel["x"] / view.client.camera.image_width - 1
+
+    def framed() -> bool:
+        u, v = project(view.client.camera, shown)
+        edge = max(np.abs(u).max(), np.abs(v).max())
+        return bool(edge < 1 and edge > 0.6 and u.max() < panel_u)
+
+    # The client moves its camera to the new framing over a few frames: until it has settled.
+    wait_for(framed, what="the camera to settle on the side-by-side framing")
     # Everything shown (both chains over the whole swing, traces, labels, recorded points)
     # projects inside the client's view, with the camera as the client reports it.
     u, v = project(view.client.camera, shown)
@@ -114,8 +165,6 @@ def test_play_animates_and_side_by_side(page, viewer, artifacts):
     )
     assert max(np.abs(u).max(), np.abs(v).max()) > 0.6, "framed, but far too small"
     # ... and left of the control panel that floats over the canvas's right edge.
-    panel = page.get_by_test_id("floating-panel").bounding_box()
-    panel_u = 2 * panel["x"] / view.client.camera.image_width - 1
     assert u.max() < panel_u, (
         f"swings drawn under the control panel: u up to {u.max():.2f}, panel from {panel_u:.2f}"
     )
@@ -180,7 +229,7 @@ PAYLOAD = (
 
 
 def test_user_text_shows_as_text_and_runs_nothing(page, viewer, gmh):
-    from tests.browser.conftest import scene_of_gmh
+    from tests.utils.browser import scene_of_gmh
 
     viewer.scenes[1, 8] = scene_of_gmh(gmh, title=PAYLOAD)
     try:
@@ -197,7 +246,7 @@ def test_user_text_shows_as_text_and_runs_nothing(page, viewer, gmh):
 
 
 def test_an_open_view_closes_when_its_grant_no_longer_holds(page, viewer, gmh):
-    from tests.browser.conftest import scene_of_gmh
+    from tests.utils.browser import scene_of_gmh
 
     viewer.scenes[1, 9] = scene_of_gmh(gmh, title="Soon deleted")
     view = open_view(page, viewer, swing_id=9)

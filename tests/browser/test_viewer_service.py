@@ -24,8 +24,9 @@ from app.crud import create_coach
 from app.db import get_engine
 from app.models import Job, JobStatus, Result
 from app.viewer import grants
-from tests.browser.conftest import recording_csv, wait_for
-from tests.conftest import ROOT, service_env, settings_from
+from tests.utils.browser import recording_csv
+from tests.utils.services import ROOT, service_env, settings_from
+from tests.utils.wait import wait_for
 
 # Script that would run on the viewer's origin if the name or label reached viser as markup.
 NAME = 'G. M. Hunt <img src=x onerror="window.__xss = 1">'

@@ -9,7 +9,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.browser.conftest import wait_for
+from tests.utils.wait import wait_for
 
 
 @pytest.fixture

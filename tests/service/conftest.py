@@ -1,95 +1,14 @@
-"""Fixtures for the service tests: an API client on a given configuration, coaches, swings."""
+"""Fixtures for the service tests: an API client on the embedded defaults and on each backend
+(:class:`tests.utils.api.Api`)."""
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
-from functools import lru_cache
 
 import pytest
-from fastapi.testclient import TestClient
 
-from app.main import create_app
-from tests.conftest import service_env, settings_from
-
-API = "/api/v1"
-
-
-class Api:
-    """A TestClient on one service configuration, with the admin token at hand."""
-
-    def __init__(self, env: dict[str, str]) -> None:
-        self.env = env
-        self.settings = settings_from(env)
-        self.client = TestClient(create_app(self.settings), raise_server_exceptions=False)
-        self.client.__enter__()  # runs the lifespan: migrations
-
-    def close(self) -> None:
-        self.client.__exit__(None, None, None)
-
-    def rows(self) -> dict[str, int]:
-        """Rows in every table: equal before and after a refused request."""
-        from sqlmodel import Session, func, select
-
-        from app.db import get_engine
-        from app.models import Coach, Golfer, Job, Result, Swing
-
-        with Session(get_engine(self.settings)) as s:
-            return {
-                t.__name__: s.exec(select(func.count()).select_from(t)).one()
-                for t in (Coach, Golfer, Swing, Job, Result)
-            }
-
-    def request(self, method: str, path: str, token: str | None = None, **kw):
-        headers = kw.pop("headers", {})
-        if token:
-            headers["Authorization"] = f"Bearer {token}"
-        return self.client.request(method, API + path, headers=headers, **kw)
-
-    def coach(self, name: str = "coach") -> str:
-        r = self.request("POST", "/coaches", self.env["DOWNSWING_ADMIN_TOKEN"], json={"name": name})
-        assert r.status_code == 201, r.text
-        return r.json()["token"]
-
-    def golfer(self, token: str, **body) -> dict:
-        body = {"name": "Guy", "height_m": 1.83, "mass_kg": 90.0, **body}
-        r = self.request("POST", "/golfers", token, json=body)
-        assert r.status_code == 201, r.text
-        return r.json()
-
-    def upload_csv(self, token: str, golfer_id: int, text: str, **meta) -> dict:
-        r = self.request(
-            "POST",
-            f"/golfers/{golfer_id}/swings",
-            token,
-            files={"file": ("swing.csv", text, "text/csv")},
-            data=meta,
-        )
-        assert r.status_code == 201, r.text
-        return r.json()
-
-    def job(self, token: str, swing_id: int, **spec) -> dict:
-        r = self.request("POST", f"/swings/{swing_id}/jobs", token, json=spec)
-        assert r.status_code == 202, r.text
-        return r.json()
-
-    def wait(
-        self,
-        token: str,
-        job_id: int,
-        timeout: float = 120,
-        until=("succeeded", "failed", "cancelled"),
-        seen: list | None = None,
-    ) -> dict:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            job = self.request("GET", f"/jobs/{job_id}", token).json()
-            if seen is not None:
-                seen.append(job)
-            if job["status"] in until:
-                return job
-            time.sleep(0.2)
-        raise TimeoutError(f"job {job_id} still {job['status']} after {timeout} s: {job}")
+from tests.utils.api import Api
+from tests.utils.services import service_env
 
 
 @pytest.fixture
@@ -106,14 +25,3 @@ def backend_api(backend_env) -> Iterator[Api]:
     a = Api(backend_env)
     yield a
     a.close()
-
-
-@lru_cache
-def swing_csv(golfer: str = "gmh", noise_mm: float = 2.0, seed: int = 0) -> str:
-    """A recording of one of the paper's golfers: his best-fit swing simulated by sim and
-    sampled every 10 ms with a few millimetres of measurement noise (docs/model.md, "Identification")."""
-    from sim.presets import preset
-    from sim.synth import synthesize
-
-    model, params = preset(golfer)
-    return synthesize(model, params, noise_mm=noise_mm, seed=seed, shoulder=True).to_csv()

@@ -12,7 +12,7 @@ from sqlmodel import Session, func, select
 from app import arrays
 from app.db import get_engine
 from app.models import Job, Swing
-from tests.service.conftest import Api, swing_csv
+from tests.utils.api import Api, swing_csv
 
 
 def count(api: Api, table) -> int:
@@ -70,7 +70,7 @@ def test_coaches_need_the_admin_token(api):
 
 
 def test_without_admin_token_coaches_cannot_be_created_over_http(tmp_path):
-    from tests.conftest import service_env
+    from tests.utils.services import service_env
 
     env = service_env(tmp_path / "d")
     del env["DOWNSWING_ADMIN_TOKEN"]

@@ -10,9 +10,7 @@ from __future__ import annotations
 import datetime as dt
 import re
 import shutil
-import socket
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -22,15 +20,10 @@ from sqlmodel import Session
 from app.core.celery import make_celery
 from app.db import get_engine
 from app.models import Job
-from tests.conftest import require_service, service_env
-from tests.service.conftest import Api, swing_csv
+from tests.utils.api import Api, swing_csv
+from tests.utils.services import free_port, require_service, service_env
+from tests.utils.wait import wait_for
 from worker.reconciler import messages_in_broker, reconcile
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class RedisServer:
@@ -39,7 +32,7 @@ class RedisServer:
     def __init__(self, directory: Path) -> None:
         exe = shutil.which("redis-server")
         require_service("redis-server", exe is not None, "apt-get install redis-server")
-        self.exe, self.dir, self.port = exe, directory, _free_port()
+        self.exe, self.dir, self.port = exe, directory, free_port()
         self.url = f"redis://127.0.0.1:{self.port}/0"
         self.proc: subprocess.Popen | None = None
 
@@ -61,15 +54,20 @@ class RedisServer:
             stdout=subprocess.DEVNULL,
         )
         client = redis.Redis.from_url(self.url, socket_connect_timeout=1)
-        deadline = time.monotonic() + 30
-        while True:
+
+        def pong() -> bool:
             try:
-                client.ping()
-                return self
+                return bool(client.ping())
             except redis.ConnectionError:
-                assert self.proc.poll() is None, "redis-server exited"
-                assert time.monotonic() < deadline, "redis-server did not answer"
-                time.sleep(0.05)
+                return False
+
+        wait_for(
+            pong,
+            60,
+            "redis-server to answer",
+            alive=lambda: None if self.proc.poll() is None else "redis-server exited",
+        )
+        return self
 
     def kill(self) -> None:
         self.proc.kill()  # SIGKILL: no chance to save anything

@@ -6,18 +6,17 @@ import contextlib
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import httpx
 import psutil
 import pytest
 
-from tests.conftest import ROOT, service_env
-from tests.service.conftest import Api, swing_csv
+from tests.utils.api import Api, swing_csv
+from tests.utils.services import ROOT, answers, exited, free_port, service_env
+from tests.utils.wait import wait_for
 
 DOWNSWING = [sys.executable, "-c", "from app.cli import main; main()"]
 
@@ -31,12 +30,6 @@ def _run(args: list[str], env: dict[str, str]) -> subprocess.CompletedProcess:
         text=True,
         timeout=120,
     )
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_db_upgrade_and_coach_create_print_a_working_token(tmp_path):
@@ -67,22 +60,9 @@ def _start_serve(tmp_path, env: dict[str, str], port: int) -> tuple[subprocess.P
     return proc, log
 
 
-def _wait_until(predicate, what: str, proc: subprocess.Popen, log: Path, timeout: float = 90):
-    deadline = time.monotonic() + timeout
-    while True:
-        assert proc.poll() is None, f"serve exited while waiting for {what}:\n{log.read_text()}"
-        value = predicate()
-        if value:
-            return value
-        assert time.monotonic() < deadline, f"no {what} after {timeout} s:\n{log.read_text()}"
-        time.sleep(0.2)
-
-
-def _answers(url: str) -> bool:
-    try:
-        return httpx.get(url, timeout=2).status_code == 200
-    except httpx.HTTPError:
-        return False
+def _wait_until(predicate, what: str, proc: subprocess.Popen, log: Path, timeout: float = 120):
+    """``predicate``'s value once it holds, failing at once if serve exits meanwhile."""
+    return wait_for(predicate, timeout, what, interval=0.2, alive=lambda: exited(proc, log))
 
 
 def _cleanup(proc: subprocess.Popen, processes: list) -> None:
@@ -95,14 +75,14 @@ def _cleanup(proc: subprocess.Popen, processes: list) -> None:
 
 
 def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
-    port = _free_port()
+    port = free_port()
     env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT="0")
     token = _run(["coach", "create", "serve"], env).stdout.strip()
     proc, log = _start_serve(tmp_path, env, port)
     root = f"http://127.0.0.1:{port}"
     base = f"{root}/api/v1"
     try:
-        _wait_until(lambda: _answers(f"{base}/health"), "API", proc, log)
+        _wait_until(lambda: answers(f"{base}/health"), "API", proc, log)
         out = log.read_text()
         assert f"{root}/api/v1" in out
         # The dashboard URL printed is the dashboard, and / leads there too.
@@ -111,7 +91,7 @@ def test_serve_starts_api_worker_and_viewer_and_prints_urls(tmp_path):
         r = httpx.get(f"{root}/", follow_redirects=False)
         assert r.status_code == 307 and r.headers["location"] == "/dashboard/"
         viewer_url = re.search(r"viewer\s+(http://\S+)", out).group(1)
-        _wait_until(lambda: _answers(viewer_url), "viewer page", proc, log)
+        _wait_until(lambda: answers(viewer_url), "viewer page", proc, log)
         # The worker it started runs a job.
         h = {"Authorization": f"Bearer {token}"}
         g = httpx.post(
@@ -149,15 +129,15 @@ def test_stopping_serve_stops_everything_it_started(tmp_path, how):
     """A signal to the serve process alone (not its group) leaves no process it started behind:
     API, Celery worker and its pool, viewer.  SIGKILL included: the children get the
     parent-death signal."""
-    port = _free_port()
-    env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT=str(_free_port()))
+    port = free_port()
+    env = service_env(tmp_path / "data", DOWNSWING_VIEWER_PORT=str(free_port()))
     proc, log = _start_serve(tmp_path, env, port)
     serve = psutil.Process(proc.pid)
     started: list[psutil.Process] = []
     try:
-        _wait_until(lambda: _answers(f"http://127.0.0.1:{port}/api/v1/health"), "API", proc, log)
+        _wait_until(lambda: answers(f"http://127.0.0.1:{port}/api/v1/health"), "API", proc, log)
         viewer = f"http://127.0.0.1:{env['DOWNSWING_VIEWER_PORT']}/"
-        _wait_until(lambda: _answers(viewer), "viewer", proc, log)
+        _wait_until(lambda: answers(viewer), "viewer", proc, log)
         _wait_until(lambda: " ready." in log.read_text(), "worker ready", proc, log)
 
         def worker_with_pool():
@@ -178,6 +158,6 @@ def test_stopping_serve_stops_everything_it_started(tmp_path, how):
         assert len(started) >= 3, names
         if how != "SIGKILL":
             assert proc.returncode == 0, log.read_text()[-3000:]
-        assert not _answers(viewer)
+        assert not answers(viewer)
     finally:
         _cleanup(proc, started)

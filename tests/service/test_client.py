@@ -15,16 +15,15 @@ import os
 import pkgutil
 import subprocess
 import sys
-import time
 from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
 import pytest
 
-from tests.conftest import ROOT, service_env
-from tests.service.conftest import swing_csv
-from tests.service.test_cli import _free_port
+from tests.utils.api import swing_csv
+from tests.utils.services import ROOT, answers, exited, free_port, service_env
+from tests.utils.wait import wait_for
 
 GENERATOR = Path(sys.executable).with_name("openapi-python-client")
 
@@ -32,7 +31,7 @@ GENERATOR = Path(sys.executable).with_name("openapi-python-client")
 @contextmanager
 def live_server(tmp_path: Path):
     """``uvicorn --factory app.main:create_app`` on a free loopback port, until it answers."""
-    port = _free_port()
+    port = free_port()
     env = service_env(tmp_path / "data")
     log = open(tmp_path / "uvicorn.log", "wb")
     proc = subprocess.Popen(
@@ -45,16 +44,12 @@ def live_server(tmp_path: Path):
     )
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 90
-        while True:
-            assert proc.poll() is None, (tmp_path / "uvicorn.log").read_text()
-            try:
-                if httpx.get(f"{base}/api/v1/health", timeout=2).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            assert time.monotonic() < deadline, (tmp_path / "uvicorn.log").read_text()
-            time.sleep(0.2)
+        wait_for(
+            lambda: answers(f"{base}/api/v1/health"),
+            120,
+            "the API to answer",
+            alive=lambda: exited(proc, tmp_path / "uvicorn.log"),
+        )
         yield base, env, proc
     finally:
         if proc.poll() is None:
@@ -89,11 +84,11 @@ def generate(base: str, out: Path) -> str:
 
 
 def wait_done(read_job, client, job_id: int, timeout: float = 180):
-    deadline = time.monotonic() + timeout
-    while (job := read_job.sync(job_id, client=client)).status in ("queued", "running"):
-        assert time.monotonic() < deadline, job
-        time.sleep(0.3)
-    return job
+    def finished():
+        job = read_job.sync(job_id, client=client)
+        return job if job.status not in ("queued", "running") else None
+
+    return wait_for(finished, timeout, f"job {job_id} to finish", interval=0.2)
 
 
 def test_a_generated_client_runs_the_whole_flow(live_api, tmp_path, monkeypatch):

@@ -12,7 +12,7 @@ from alembic.migration import MigrationContext
 from sqlmodel import SQLModel
 
 from app.migrate import alembic_config, upgrade
-from tests.conftest import ROOT, require_service, service_env, settings_from
+from tests.utils.services import ROOT, require_service, service_env, settings_from
 
 
 def test_docker_compose_config_is_valid():

@@ -20,9 +20,9 @@ import pytest
 import uvicorn
 
 from sim.recording import Recording
-from tests.browser.conftest import wait_for
-from tests.conftest import service_env, settings_from
-from tests.service.conftest import swing_csv
+from tests.utils.api import swing_csv
+from tests.utils.services import service_env, settings_from
+from tests.utils.wait import wait_for
 
 BOUND = 120.0  # s: only the failing case ever waits this long
 

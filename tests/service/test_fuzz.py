@@ -24,8 +24,8 @@ from hypothesis import strategies as st
 from schemathesis.core.failures import Failure
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
-from tests.conftest import service_env
-from tests.service.conftest import Api, swing_csv
+from tests.utils.api import Api, swing_csv
+from tests.utils.services import service_env
 
 _api = Api(service_env(Path(tempfile.mkdtemp(prefix="downswing-fuzz-")) / "data"))
 _token = _api.coach("fuzz")

@@ -11,7 +11,7 @@ from sqlmodel import Session
 
 from app.db import get_engine
 from app.models import Result
-from tests.service.conftest import Api, swing_csv
+from tests.utils.api import Api, swing_csv
 
 
 def _result(api: Api, token: str, golfer: dict, swing: dict, job: dict) -> int:

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from tests.service.conftest import API, Api, swing_csv
+from tests.utils.api import API, Api, swing_csv
 
 
 def recording_json() -> dict:

@@ -8,8 +8,8 @@ import pytest
 
 from app.models import Job, Swing
 from app.web_security import CSP
-from tests.service.conftest import Api, swing_csv
 from tests.service.test_api import count
+from tests.utils.api import Api, swing_csv
 
 OWN = "http://testserver"
 

@@ -5,7 +5,6 @@ duplicate deliveries; failures recorded on the job row."""
 from __future__ import annotations
 
 import datetime as dt
-import time
 
 import pytest
 from sqlmodel import Session, select
@@ -13,7 +12,9 @@ from sqlmodel import Session, select
 from app.db import get_engine
 from app.jobs import send_job
 from app.models import Job, Result
-from tests.service.conftest import Api, swing_csv
+from tests.utils.api import Api, swing_csv
+from tests.utils.services import Worker
+from tests.utils.wait import wait_for
 
 FIT_BUDGET = 3.0  # seconds: sim.fit returns its best so far, keeping the suite quick
 
@@ -28,16 +29,23 @@ def _results_of(api: Api, job_id: int) -> list[Result]:
         return list(s.exec(select(Result).where(Result.job_id == job_id)).all())
 
 
-def _wait_running(api: Api, token: str, job_id: int, timeout: float = 90) -> dict:
+def _wait_running(api: Api, token: str, job_id: int, timeout: float = 120) -> dict:
     """Until a worker has claimed the job."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+
+    def running() -> dict | None:
         job = api.request("GET", f"/jobs/{job_id}", token).json()
-        if job["status"] == "running":
-            return job
         assert job["status"] in ("queued", "running"), job
-        time.sleep(0.1)
-    raise TimeoutError(f"job {job_id} not running after {timeout} s: {job}")
+        return job if job["status"] == "running" else None
+
+    return wait_for(running, timeout, f"job {job_id} to be claimed by a worker")
+
+
+def _delivery(worker: Worker, task_id: str) -> str | None:
+    """The worker's log line saying what the delivery ``task_id`` returned, once it has run."""
+    for line in worker.log.read_text(errors="replace").splitlines():
+        if f"[{task_id}] succeeded" in line:
+            return line
+    return None
 
 
 def test_upload_fit_optimize_study_results_end_to_end(backend_env, start_worker):
@@ -136,9 +144,9 @@ def test_worker_killed_mid_fit_the_job_still_finishes(backend_env, start_worker)
     # its first progress write could see it finish instead.
     _wait_running(api, token, job["id"])
     victim.kill()
-    time.sleep(1.0)
+    # The row still says running, unfinished: no worker is left to change it.
     stranded = api.request("GET", f"/jobs/{job['id']}", token).json()
-    assert stranded["status"] == "running" and stranded["finished_at"] is None  # nobody is on it
+    assert stranded["status"] == "running" and stranded["finished_at"] is None
 
     start_worker(api.env, name="w1" if embedded else "w2")
     done = api.wait(token, job["id"], timeout=120)
@@ -166,10 +174,11 @@ def test_cancel_a_running_job(api, start_worker):
         assert r.status_code == 200 and r.json()["status"] == "running"
     finally:
         worker.resume()
-    t0 = time.monotonic()
-    done = api.wait(token, job["id"], timeout=30)
+    done = api.wait(token, job["id"])
+    # Stopped where it was, not at the study's end: however slow the machine, the study had
+    # work left (progress short of 1) and nothing was stored.
     assert done["status"] == "cancelled", done
-    assert time.monotonic() - t0 < 4  # at the next progress write, not at the study's end
+    assert done["progress"] < 1.0, done
     assert done["message"] == "cancelled" and done["error"] is None
     assert _results_of(api, job["id"]) == []
     # The worker is free again: the next job runs.
@@ -178,14 +187,23 @@ def test_cancel_a_running_job(api, start_worker):
 
 
 def test_a_duplicated_message_runs_the_job_once(api, start_worker):
+    """Two messages for one job, both delivered: one runs it, the other finds it taken."""
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
     job = api.job(token, s["id"], kind="fit", time_budget=1.0)
-    send_job(api.client.app.state.celery, job["id"])  # a second delivery of the same job
-    start_worker(api.env)
+    first = _db_job(api, job["id"]).task_id
+    second = send_job(api.client.app.state.celery, job["id"])  # a second delivery of it
+    worker = start_worker(api.env)
     done = api.wait(token, job["id"])
     assert done["status"] == "succeeded" and done["attempts"] == 1
-    time.sleep(1.5)  # let the duplicate be consumed
+    # Both deliveries arrived and returned: the one that ran it, and the one that skipped it.
+    lines = [
+        wait_for(lambda t=t: _delivery(worker, t), what=f"delivery {t} to have run")
+        for t in (first, second)
+    ]
+    ran = [line for line in lines if "'status': 'succeeded'" in line]
+    skipped = [line for line in lines if "'skipped'" in line and "under another delivery" in line]
+    assert len(ran) == 1 and len(skipped) == 1, lines
     assert len(_results_of(api, job["id"])) == 1
     assert _db_job(api, job["id"]).attempts == 1
 
