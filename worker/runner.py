@@ -97,15 +97,17 @@ class JobRunner:
                 return {"job_id": self.job_id, "skipped": "job no longer exists"}
             # This claim was counted: the earlier ones each lost their worker.
             error = given_up(self.settings, job.attempts - 1)
-            if error is not None:
-                self._finish(JobStatus.failed, error=error)
-                return {"job_id": self.job_id, "status": JobStatus.failed}
-            if job.started_at is None:
-                job.started_at = utcnow()
-                s.add(job)
-                s.commit()
-            swing, golfer = s.get(Swing, job.swing_id), s.get(Golfer, job.golfer_id)
-            kind, options = job.kind, dict(job.options)
+            if error is None:
+                if job.started_at is None:
+                    job.started_at = utcnow()
+                    s.add(job)
+                    s.commit()
+                swing, golfer = s.get(Swing, job.swing_id), s.get(Golfer, job.golfer_id)
+                kind, options = job.kind, dict(job.options)
+        # Outside the session: on SQLite its transaction holds the write lock _finish needs.
+        if error is not None:
+            self._finish(JobStatus.failed, error=error)
+            return {"job_id": self.job_id, "status": JobStatus.failed}
         if swing is None or golfer is None:
             return {"job_id": self.job_id, "skipped": "its swing no longer exists"}
 
