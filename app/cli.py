@@ -203,14 +203,20 @@ def _print_token(coach: Coach, token: str, as_json: bool, note: str) -> None:
 def serve(
     host: Annotated[
         str,
-        typer.Option(metavar="HOST", help="interface for the API, dashboard and viewer"),
+        typer.Option("--host", metavar="HOST", help="interface for the API, dashboard and viewer"),
     ] = "127.0.0.1",
-    port: Annotated[int, typer.Option(metavar="PORT", help="port of the API and dashboard")] = 8000,
+    port: Annotated[
+        int, typer.Option("--port", metavar="PORT", help="port of the API and dashboard")
+    ] = 8000,
     workers: Annotated[
         int,
-        typer.Option(metavar="N", min=1, help="Celery worker processes to run beside the API"),
+        typer.Option(
+            "--workers", metavar="N", min=1, help="Celery worker processes to run beside the API"
+        ),
     ] = 1,
-    viewer: Annotated[bool, typer.Option(help="start the viser 3-D viewer")] = True,
+    viewer: Annotated[
+        bool, typer.Option("--viewer/--no-viewer", help="start the viser 3-D viewer")
+    ] = True,
 ) -> None:
     """Start API + dashboard, a Celery worker and the 3-D viewer on one machine.
 
@@ -291,11 +297,14 @@ def serve(
 @app.command("viewer")
 def viewer_command(
     host: Annotated[
-        str, typer.Option(metavar="HOST", help="interface to bind (0.0.0.0: every interface)")
+        str,
+        typer.Option("--host", metavar="HOST", help="interface to bind (0.0.0.0: every interface)"),
     ] = "127.0.0.1",
     port: Annotated[
         int | None,
-        typer.Option(metavar="PORT", help="port to bind [default: DOWNSWING_VIEWER_PORT]"),
+        typer.Option(
+            "--port", metavar="PORT", help="port to bind (default: DOWNSWING_VIEWER_PORT)"
+        ),
     ] = None,
 ) -> None:
     """Run the 3-D viewer service: it opens the signed links the dashboard hands out.

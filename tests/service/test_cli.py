@@ -1,8 +1,10 @@
-"""The service's commands: `downswing db upgrade`, `downswing coach create`, `downswing serve`."""
+"""The service's commands: `downswing db upgrade`, `downswing coach create|list|rotate`,
+`downswing serve`; where their data lives, and that they say so."""
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import re
 import signal
@@ -21,10 +23,10 @@ from tests.utils.wait import wait_for
 DOWNSWING = [sys.executable, "-c", "from app.cli import main; main()"]
 
 
-def _run(args: list[str], env: dict[str, str]) -> subprocess.CompletedProcess:
+def _run(args: list[str], env: dict[str, str], cwd: Path = ROOT) -> subprocess.CompletedProcess:
     return subprocess.run(
         DOWNSWING + args,
-        cwd=ROOT,
+        cwd=cwd,
         env={**os.environ, **env},
         capture_output=True,
         text=True,
@@ -45,6 +47,86 @@ def test_db_upgrade_and_coach_create_print_a_working_token(tmp_path):
     me = api.request("GET", "/coaches/me", token)
     assert me.status_code == 200 and me.json()["name"] == "Pete Cowen"
     api.close()
+    # Each says which database it used, on stderr.
+    assert f"database sqlite:///{tmp_path / 'data' / 'downswing.sqlite'}" in r.stderr
+
+
+def test_coach_list_and_rotate_replace_a_lost_token(tmp_path):
+    env = service_env(tmp_path / "data")
+    ann = json.loads(_run(["coach", "create", "Ann", "--json"], env).stdout)
+    assert set(ann) == {"id", "name", "created_at", "token"} and ann["name"] == "Ann"
+    _run(["coach", "create", "Bob"], env)
+    _run(["coach", "create", "Bob"], env)
+    listed = json.loads(_run(["coach", "list", "--json"], env).stdout)
+    assert [c["name"] for c in listed] == ["Ann", "Bob", "Bob"]
+    assert all("token" not in c for c in listed)  # tokens are not kept: none to list
+    human = _run(["coach", "list"], env).stdout.splitlines()
+    assert [line.split("\t")[:2] for line in human] == [[str(c["id"]), c["name"]] for c in listed]
+
+    r = _run(["coach", "rotate", "Ann"], env)
+    assert r.returncode == 0, r.stderr
+    new = r.stdout.strip()
+    api = Api(env)
+    try:
+        assert api.request("GET", "/coaches/me", ann["token"]).status_code == 401
+        assert api.request("GET", "/coaches/me", new).json()["id"] == ann["id"]
+    finally:
+        api.close()
+
+    # Not found, or ambiguous: one line on stderr, exit status 2, and a way out.
+    r = _run(["coach", "rotate", "Nobody"], env)
+    assert r.returncode == 2 and "no coach 'Nobody'" in r.stderr and "Traceback" not in r.stderr
+    r = _run(["coach", "rotate", "Bob"], env)
+    assert r.returncode == 2 and "--id" in r.stderr
+    bob = listed[2]["id"]
+    r = _run(["coach", "rotate", "Bob", "--id", str(bob), "--json"], env)
+    assert r.returncode == 0 and json.loads(r.stdout)["id"] == bob
+
+
+def test_db_upgrade_json_and_a_database_it_cannot_reach(tmp_path):
+    env = service_env(tmp_path / "data")
+    r = _run(["db", "upgrade", "--json"], env)
+    out = json.loads(r.stdout)
+    assert out["revision"] and out["database"].endswith("downswing.sqlite")
+    bad = {**env, "DOWNSWING_DATABASE_URL": "postgresql+psycopg://nobody@127.0.0.1:9/none"}
+    for args in (["db", "upgrade"], ["coach", "list"]):
+        r = _run(args, bad)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert "downswing: error: database postgresql+psycopg://nobody@127.0.0.1:9/none" in r.stderr
+
+
+def test_the_default_data_directory_does_not_depend_on_the_current_one(tmp_path):
+    """Without DOWNSWING_DATA_DIR, a coach made from one directory is found from another, in
+    the per-user data directory; a database left in ./data by an earlier version is named."""
+    xdg = tmp_path / "xdg"
+    env = {k: v for k, v in service_env(tmp_path / "unused").items() if k != "DOWNSWING_DATA_DIR"}
+    env["XDG_DATA_HOME"] = str(xdg)
+    here, there = tmp_path / "here", tmp_path / "there"
+    for d in (here, there):
+        d.mkdir()
+    made = _run(["coach", "create", "Ann", "--json"], env, cwd=here)
+    assert made.returncode == 0, made.stderr
+    found = _run(["coach", "list", "--json"], env, cwd=there)
+    assert [c["name"] for c in json.loads(found.stdout)] == ["Ann"]
+    database = xdg / "downswing" / "downswing.sqlite"
+    assert database.exists() and not (here / "data").exists() and not (there / "data").exists()
+    assert f"database sqlite:///{database}" in found.stderr
+
+    # A ./data database from before: still not used, but named, with how to keep it.
+    (there / "data").mkdir()
+    (there / "data" / "downswing.sqlite").write_bytes(b"")
+    r = _run(["coach", "list"], env, cwd=there)
+    assert f"DOWNSWING_DATA_DIR={there / 'data'}" in r.stderr
+
+
+def test_service_commands_show_honest_help():
+    for args in (["serve"], ["viewer"], ["db", "upgrade"], ["coach", "rotate"], ["coach"]):
+        r = _run([*args, "--help"], {"COLUMNS": "120"})
+        assert r.returncode == 0, r.stderr
+        options = [line for line in r.stdout.splitlines() if " --" in line]
+        assert options and not [o for o in options if "<" in o], r.stdout  # no <str>, <bool>
+    serve = _run(["serve", "--help"], {"COLUMNS": "120"}).stdout
+    assert "--host" in serve and "HOST" in serve and "--no-viewer" in serve
 
 
 def _start_serve(tmp_path, env: dict[str, str], port: int) -> tuple[subprocess.Popen, Path]:
