@@ -1,11 +1,21 @@
-"""Service benchmark: uploads per second through the API, and the end-to-end latency of fit
-jobs (queued -> succeeded, from the job row's timestamps) with one and with two workers.
+"""Service benchmark: uploads per second through the API; the latency a coach feels from
+uploading a swing to holding its fitted result, and where it goes; and fit jobs with one and
+with two workers.
 
 Runs a real uvicorn server and real Celery worker processes:
 
     .venv/bin/python benchmarks/bench_service.py                       # embedded defaults
     .venv/bin/python benchmarks/bench_service.py --backend postgres+redis
     .venv/bin/python benchmarks/bench_service.py --uploads 300 --fits 4 --fit-budget 5
+    .venv/bin/python benchmarks/bench_service.py --uploads 0 --fits 0 --latency 20
+
+Latency (``latency``): one swing at a time, uploaded, a fit job queued, the job polled every
+10 ms until it succeeds, its result read.  The median is split by the job row's timestamps
+into the queue (created -> claimed by a worker: the broker's polling, the hand-over to the
+pool process), the fit's own computation (``wall_time_s`` of its result), and the rest of the
+job's run (the claim, loading the swing, storing the result).  The baseline, run in this same
+process on the same recording, is the fit alone: ``ratio_to_fit`` is latency / fit, so the
+figure is comparable across loads of the machine.
 """
 
 from __future__ import annotations
@@ -14,6 +24,7 @@ import argparse
 import datetime as dt
 import json
 import os
+import random
 import secrets
 import signal
 import socket
@@ -89,6 +100,9 @@ def main() -> None:
         "--fits", type=int, default=4, help="fit jobs submitted at once per worker count"
     )
     ap.add_argument("--fit-budget", type=float, default=3.0, help="time_budget of each fit, s")
+    ap.add_argument(
+        "--latency", type=int, default=15, help="uploads timed one at a time, upload -> result"
+    )
     args = ap.parse_args()
 
     work = Path(tempfile.mkdtemp(prefix="downswing-bench-"))
@@ -167,31 +181,43 @@ def main() -> None:
         swing_id = upload(client)
 
         workers: list[subprocess.Popen] = []
+
+        def start_worker() -> None:
+            i = len(workers) + 1
+            log = work / f"worker{i}.log"
+            w = start(
+                [
+                    sys.executable,
+                    "-m",
+                    "celery",
+                    "-A",
+                    "worker.celery_app",
+                    "worker",
+                    "--concurrency=1",
+                    "-n",
+                    f"bench{i}@%h",
+                    "--loglevel=INFO",
+                ],
+                env,
+                log,
+            )
+            workers.append(w)
+            procs.append(w)
+            wait_for(lambda: " ready." in log.read_text(errors="replace"), 120, f"worker {i}")
+            # A worker whose pool process warms up before its first job: until it has (the
+            # service's worker is up long before a coach's first upload).
+            if "sim.warm_up()" in (ROOT / "worker" / "celery_app.py").read_text():
+                wait_for(lambda: "kernels ready" in log.read_text(), 300, f"worker {i} warm")
+
+        if args.latency:
+            start_worker()
+            report["latency"] = upload_to_result(
+                client, golfer["id"], text, args.latency, args.fit_budget
+            )
+            report["idle_worker_cpu_percent"] = idle_cpu(workers[0], 10.0)
         for n in (1, 2) if args.fits else ():
             while len(workers) < n:
-                i = len(workers) + 1
-                log = work / f"worker{i}.log"
-                w = start(
-                    [
-                        sys.executable,
-                        "-m",
-                        "celery",
-                        "-A",
-                        "worker.celery_app",
-                        "worker",
-                        "--concurrency=1",
-                        "-n",
-                        f"bench{i}@%h",
-                        "--loglevel=INFO",
-                    ],
-                    env,
-                    log,
-                )
-                workers.append(w)
-                procs.append(w)
-                wait_for(
-                    lambda: " ready." in log.read_text(errors="replace"), 60, f"worker {i} ready"
-                )
+                start_worker()
             # Warm-up job: loads sim and numba's compiled code in every worker process.
             warm = [
                 client.post(
@@ -249,9 +275,92 @@ def main() -> None:
 
             with sa.create_engine(args.database_url).begin() as c:
                 c.execute(sa.text(f'DROP SCHEMA "{schema}" CASCADE'))
-    report["uploads_per_s_sequential"] = round(report["uploads_per_s_sequential"], 1)
-    report["uploads_per_s_4_clients"] = round(report["uploads_per_s_4_clients"], 1)
+    for key in ("uploads_per_s_sequential", "uploads_per_s_4_clients"):
+        if key in report:
+            report[key] = round(report[key], 1)
     print(json.dumps(report, indent=2))
+
+
+def idle_cpu(proc: subprocess.Popen, seconds: float) -> float:
+    """CPU use of an idle worker (its main process polling the broker, and its pool), in % of
+    one core over ``seconds``."""
+    import psutil
+
+    procs = [psutil.Process(proc.pid), *psutil.Process(proc.pid).children(recursive=True)]
+
+    def used() -> float:
+        return sum(p.cpu_times().user + p.cpu_times().system for p in procs)
+
+    before, t0 = used(), time.perf_counter()
+    time.sleep(seconds)
+    return round(100 * (used() - before) / (time.perf_counter() - t0), 2)
+
+
+def upload_to_result(
+    client: httpx.Client, golfer_id: int, text: str, n: int, budget: float
+) -> dict:
+    """Median upload -> fitted result, one swing at a time, and where it goes (see above)."""
+    from sim.fit import fit
+    from sim.presets import standard_man
+    from sim.recording import Recording
+
+    def one() -> dict[str, float]:
+        t0 = time.perf_counter()
+        r = client.post(
+            f"/golfers/{golfer_id}/swings", files={"file": ("s.csv", text)}, data={"club": "d"}
+        )
+        swing = r.json()["id"]
+        job = client.post(f"/swings/{swing}/jobs", json={"kind": "fit", "time_budget": budget})
+        job_id = job.json()["id"]
+        while (row := client.get(f"/jobs/{job_id}").json())["status"] not in (
+            "succeeded",
+            "failed",
+        ):
+            time.sleep(0.01)
+        data = client.get(f"/jobs/{job_id}/result").json()["data"]
+        total = time.perf_counter() - t0
+        assert row["status"] == "succeeded", row
+        created, started, finished = (
+            parse_ts(row[k]) for k in ("created_at", "started_at", "finished_at")
+        )
+        return {
+            "total": total,
+            "queue": (started - created).total_seconds(),
+            "run": (finished - started).total_seconds(),
+            "fit": data["wall_time_s"],
+        }
+
+    # A coach's upload arrives at any moment of the broker's polling cycle: a random pause
+    # before each, or the loop would lock onto one phase of it and measure that phase only.
+    pause = random.Random(0)
+
+    def after_a_pause() -> dict[str, float]:
+        time.sleep(pause.uniform(0.0, 0.3))
+        return one()
+
+    first = after_a_pause()  # the pool process's first job: it pays whatever was not warmed
+    runs = [after_a_pause() for _ in range(n)]
+    # Baseline, in this process: the same fit of the same recording from the same start (the
+    # golfer's scaled standard man, as the worker does), warm.
+    recording = Recording.from_csv(text)
+    start = {k: float(v) for k, v in standard_man(1.83, 90.0).items()}
+    fit(recording, start=start, time_budget=budget)
+    base = statistics.median(
+        fit(recording, start=start, time_budget=budget).wall_time_s for _ in range(5)
+    )
+    med = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    return {
+        "jobs": n,
+        "upload_to_result_median_s": round(med["total"], 3),
+        "upload_to_result_max_s": round(max(r["total"] for r in runs), 3),
+        "first_job_s": {k: round(v, 3) for k, v in first.items()},
+        "queue_median_s": round(med["queue"], 3),
+        "run_median_s": round(med["run"], 3),
+        "fit_in_worker_median_s": round(med["fit"], 3),
+        "rest_median_s": round(med["total"] - med["queue"] - med["run"], 3),
+        "fit_in_this_process_s": round(base, 3),
+        "ratio_to_fit": round(med["total"] / base, 2),
+    }
 
 
 if __name__ == "__main__":

@@ -21,12 +21,16 @@ by task name (:mod:`app.jobs`); it never imports :mod:`worker`.  The workers' ap
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cached_property
+from queue import Empty  # what a virtual transport's _get raises for "no message"
 from typing import Any
 
 from celery import Celery
 from kombu import Queue
 from kombu.transport import TRANSPORT_ALIASES
+from kombu.transport.sqlalchemy import Channel as SQLAlchemyChannel
 from kombu.transport.sqlalchemy import Transport as SQLAlchemyTransport
+from sqlalchemy import Select, bindparam, select
 
 from app.core.config import Settings
 
@@ -36,14 +40,47 @@ SCHEME = "downswing-sqla"
 POLL_S = 0.05
 
 
+class EmbeddedChannel(SQLAlchemyChannel):
+    """kombu's SQLAlchemy channel, cheap to poll while idle.
+
+    kombu's own ``_get`` looks the queue up, then takes SQLite's write lock (``BEGIN
+    IMMEDIATE``) to claim a message, on every poll, even of an empty queue.  Here a poll first
+    asks, in one read that takes no write lock, whether the queue holds a visible message at
+    all, and claims it the kombu way only then: an idle worker costs a fraction of what it did,
+    and the API's writes never queue behind a worker's empty polls.
+    """
+
+    @cached_property
+    def _waiting(self) -> Select[tuple[int]]:
+        """One visible message of the queue named by ``:queue``, if any (built once, so that
+        SQLAlchemy compiles it once)."""
+        queue_cls, message_cls = self.queue_cls, self.message_cls
+        return (
+            select(message_cls.id)
+            .join(queue_cls, message_cls.queue_id == queue_cls.id)
+            .where(queue_cls.name == bindparam("queue"), message_cls.visible.is_(True))
+            .limit(1)
+        )
+
+    def _get(self, queue: str, timeout: float | None = None) -> Any:
+        try:
+            waiting = self.session.execute(self._waiting, {"queue": queue}).first()
+        finally:
+            self.session.commit()  # end the read: it holds SQLite's shared lock
+        if waiting is None:
+            raise Empty()
+        return super()._get(queue)
+
+
 class EmbeddedTransport(SQLAlchemyTransport):
-    """kombu's SQLAlchemy transport, polling every :data:`POLL_S`.
+    """kombu's SQLAlchemy transport, polling every :data:`POLL_S` with :class:`EmbeddedChannel`.
 
     kombu hands every SQLAlchemy transport option to ``create_engine``, so the usual
     ``polling_interval`` option cannot be given; this subclass sets it instead (the default,
     1 s, would add up to a second to every job's start).
     """
 
+    Channel = EmbeddedChannel
     polling_interval = POLL_S
 
 
@@ -87,5 +124,8 @@ def make_celery(settings: Settings, include: Sequence[str] = ()) -> Celery:
         task_track_started=True,
         broker_connection_timeout=5,
         worker_hijack_root_logger=False,
+        # A pool process warms up before its first job (worker.celery_app): from numba's cache
+        # a second or so, but a cold cache compiles for longer than Celery's default 4 s.
+        worker_proc_alive_timeout=300,
     )
     return celery

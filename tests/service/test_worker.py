@@ -157,21 +157,32 @@ def test_worker_killed_mid_fit_the_job_still_finishes(backend_env, start_worker)
 
 
 def test_cancel_a_running_job(api, start_worker):
-    """Cancel lands mid-job.  The job is frozen (SIGSTOP) while running so that the cancel is
-    certainly requested before it could finish, however fast the search is; on SIGCONT the
-    worker's next progress write sees the request and sim stops at its next check."""
+    """Cancel lands mid-job.  The job is frozen (SIGSTOP) as soon as a worker claims it, so the
+    cancel is certainly requested before it could finish, however fast the study is (a
+    sensitivity study, a dozen searches, takes a few tenths of a second).  It stays frozen
+    until its heartbeat is overdue: on SIGCONT the heartbeat thread then writes at once, sees
+    the request, and sim stops at its next progress check, long before the study's end."""
     worker = start_worker(api.env)
     token = api.coach()
     s = api.upload_csv(token, api.golfer(token)["id"], swing_csv())
     fit_job = api.job(token, s["id"], kind="fit", time_budget=FIT_BUDGET)
     assert api.wait(token, fit_job["id"])["status"] == "succeeded"
-    # A sensitivity study re-optimises the swing a dozen times: the longest job there is.
     job = api.job(token, s["id"], kind="study", study="sensitivity", time_budget=120.0)
-    _wait_running(api, token, job["id"])
+    wait_for(
+        lambda: _db_job(api, job["id"]).status == "running", what="a worker to claim it", interval=0
+    )
     worker.pause()
     try:
         r = api.request("POST", f"/jobs/{job['id']}/cancel", token)
         assert r.status_code == 200 and r.json()["status"] == "running"
+
+        def heartbeat_overdue() -> bool:
+            beat = _db_job(api, job["id"]).heartbeat_at
+            beat = beat if beat.tzinfo else beat.replace(tzinfo=dt.UTC)  # SQLite: naive UTC
+            interval = dt.timedelta(seconds=api.settings.heartbeat_interval)
+            return beat < dt.datetime.now(dt.UTC) - 2 * interval
+
+        wait_for(heartbeat_overdue, what="the frozen job's heartbeat to be overdue")
     finally:
         worker.resume()
     done = api.wait(token, job["id"])
