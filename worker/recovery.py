@@ -1,7 +1,8 @@
 """Recovering jobs whose worker died, or whose broker message was lost.
 
 Runs in every worker's main process.  When the worker is ready it re-queues jobs ``running``
-under its own node name (it was that worker, now restarted); then, every
+under its own node name whose last heartbeat is older than its start (it was that worker, now
+restarted: a job this worker has itself claimed since is left alone); then, every
 ``heartbeat_interval``, it
 
 * re-queues ``running`` jobs whose heartbeat is older than ``stale_after`` (their worker was
@@ -24,7 +25,7 @@ from celery.signals import worker_ready, worker_shutdown
 from sqlalchemy import and_, or_, update
 from sqlmodel import Session, select
 
-from app.core.config import get_settings
+from app.core.config import Settings, get_settings
 from app.db import get_engine
 from app.jobs import new_task_id, send_job
 from app.models import Job, JobStatus, utcnow
@@ -34,16 +35,26 @@ log = logging.getLogger(__name__)
 _stop = threading.Event()
 
 
-def requeue_lost(celery, node: str | None) -> list[int]:
-    """Re-queue the running jobs whose worker is lost, once; returns their ids."""
-    settings = get_settings()
+def requeue_lost(
+    celery, settings: Settings, node: str | None = None, started: dt.datetime | None = None
+) -> list[int]:
+    """Re-queue the running jobs whose worker is lost, once; returns their ids.
+
+    Lost: a heartbeat older than ``stale_after``, or (given ``node`` and ``started``, the
+    restarted worker's name and start) a job held under that name whose last heartbeat is older
+    than the start: a previous life of this worker took it.  A claim by the present life writes
+    its heartbeat after ``started``, so the first pass cannot mistake it, however late it runs.
+    """
     now = utcnow()
     stale = now - dt.timedelta(seconds=settings.stale_after)
     lost = and_(
         Job.status == JobStatus.running, or_(Job.heartbeat_at < stale, Job.heartbeat_at.is_(None))
     )
-    if node is not None:
-        lost = or_(lost, and_(Job.status == JobStatus.running, Job.worker == node))
+    if node is not None and started is not None:
+        lost = or_(
+            lost,
+            and_(Job.status == JobStatus.running, Job.worker == node, Job.heartbeat_at < started),
+        )
     requeued: list[tuple[int, str]] = []
     with Session(get_engine(settings)) as s:
         for job in s.exec(select(Job).where(lost)).all():
@@ -79,12 +90,12 @@ def requeue_lost(celery, node: str | None) -> list[int]:
     return [job_id for job_id, _ in requeued]
 
 
-def _watch(celery, node: str) -> None:
+def _watch(celery, node: str, started: dt.datetime) -> None:
     settings = get_settings()
     mine: str | None = node  # at start: also the jobs this node name held before a restart
     while True:
         try:
-            requeue_lost(celery, mine)
+            requeue_lost(celery, settings, mine, started)
         except Exception:
             log.exception("recovery pass failed")
         mine = None
@@ -98,8 +109,13 @@ def _watch(celery, node: str) -> None:
 
 @worker_ready.connect
 def _on_ready(sender, **_kwargs) -> None:
+    # Taken before the worker consumes anything: every claim of this life heartbeats later.
+    started = utcnow()
     threading.Thread(
-        target=_watch, args=(sender.app, sender.hostname), name="downswing-recovery", daemon=True
+        target=_watch,
+        args=(sender.app, sender.hostname, started),
+        name="downswing-recovery",
+        daemon=True,
     ).start()
 
 
