@@ -1,7 +1,8 @@
 """Recovering jobs whose worker died, or whose broker message was lost.
 
 Runs in every worker's main process.  When the worker is ready it re-queues jobs ``running``
-under its own node name (it was that worker, now restarted); then, every
+under its own node name whose last heartbeat is older than its start (it was that worker, now
+restarted: a job this worker has itself claimed since is left alone); then, every
 ``heartbeat_interval``, it
 
 * re-queues ``running`` jobs whose heartbeat is older than ``stale_after`` (their worker was
@@ -16,6 +17,7 @@ Duplicated messages are harmless: only one delivery can claim the row (see
 
 from __future__ import annotations
 
+import datetime as dt
 import logging
 import threading
 
@@ -37,14 +39,32 @@ log = logging.getLogger(__name__)
 _stop = threading.Event()
 
 
-def requeue_lost(celery: Celery, settings: Settings, node: str | None = None) -> list[int]:
-    """Re-queue the running jobs whose worker is lost (and, with ``node``, those this worker
-    node held before a restart), once; a job that lost its worker ``job_max_attempts`` times is
-    failed instead.  Returns the ids of the re-queued jobs."""
+def requeue_lost(
+    celery: Celery,
+    settings: Settings,
+    node: str | None = None,
+    started: dt.datetime | None = None,
+) -> list[int]:
+    """Re-queue the running jobs whose worker is lost, once; a job that lost its worker
+    ``job_max_attempts`` times is failed instead.  Returns the ids of the re-queued jobs.
+
+    Lost: a heartbeat older than ``stale_after`` (:func:`worker.lifecycle.worker_lost`), or
+    (given ``node`` and ``started``, the restarted worker's name and start) a job held under
+    that name whose last heartbeat is older than the start: a previous life of this worker took
+    it.  A claim by the present life writes its heartbeat after ``started``, so the first pass
+    cannot mistake it, however late it runs.
+    """
     now = utcnow()
     lost = worker_lost(settings, now)
-    if node is not None:
-        lost = or_(lost, and_(col(Job.status) == JobStatus.running, col(Job.worker) == node))
+    if node is not None and started is not None:
+        lost = or_(
+            lost,
+            and_(
+                col(Job.status) == JobStatus.running,
+                col(Job.worker) == node,
+                col(Job.heartbeat_at) < started,
+            ),
+        )
     requeued: list[tuple[int, str]] = []
     with Session(get_engine(settings)) as s:
         for job in s.exec(select(Job).where(lost)).all():
@@ -80,12 +100,12 @@ def requeue_lost(celery: Celery, settings: Settings, node: str | None = None) ->
     return [job_id for job_id, _ in requeued]
 
 
-def _watch(celery: Celery, node: str) -> None:
+def _watch(celery: Celery, node: str, started: dt.datetime) -> None:
     settings = get_settings()
     mine: str | None = node  # at start: also the jobs this node name held before a restart
     while True:
         try:
-            requeue_lost(celery, settings, mine)
+            requeue_lost(celery, settings, mine, started)
         except Exception:
             log.exception("recovery pass failed")
         mine = None
@@ -100,8 +120,14 @@ def _watch(celery: Celery, node: str) -> None:
 @worker_ready.connect
 def _on_ready(sender: Consumer, **_kwargs: object) -> None:
     # worker_ready's sender is the worker's consumer: its app, and the node name it runs as.
+    # The start is taken before the worker consumes anything: every claim of this life
+    # heartbeats later.
+    started = utcnow()
     threading.Thread(
-        target=_watch, args=(sender.app, sender.hostname), name="downswing-recovery", daemon=True
+        target=_watch,
+        args=(sender.app, sender.hostname, started),
+        name="downswing-recovery",
+        daemon=True,
     ).start()
 
 
