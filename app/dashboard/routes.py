@@ -1,8 +1,8 @@
 """The coach's dashboard: server-rendered pages under /dashboard.
 
 Reads and writes go through :mod:`app.crud`, and uploads through the API's own reader
-(:mod:`app.api.uploads`), so validation, storage and queueing are the API's; the dashboard
-swaps the bearer header for its cookie session and shows a refusal as a page with the message.
+(:mod:`app.api.uploads`), so validation, storage and queueing are the API's; the coach comes
+from the dashboard's cookie session, and a refusal is shown as a page with its message.
 Its ids have the API's bounds, and a missing or invalid one gets a 404 or 422 page.
 """
 

@@ -4,6 +4,7 @@ read and write, without HTTP in between."""
 from __future__ import annotations
 
 import datetime as dt
+import secrets
 from collections.abc import Iterator
 from typing import Any
 
@@ -102,15 +103,17 @@ def _result(
 
 
 def test_coach_tokens_create_find_and_rotate(session: Session) -> None:
-    ann, token = crud.create_coach(session, "Ann")
-    bob, _ = crud.create_coach(session, "Bob")
+    # Names of their own: PostgreSQL's test schema is shared by the whole session.
+    tag = secrets.token_hex(4)
+    ann, token = crud.create_coach(session, f"Ann {tag}")
+    bob, _ = crud.create_coach(session, f"Bob {tag}")
     assert token.startswith("ds_")
     assert crud.coach_by_token(session, token).id == ann.id
     assert crud.coach_by_token(session, f"  {token} ").id == ann.id  # pasted with spaces
     assert crud.coach_by_token(session, "") is None
     assert crud.coach_by_token(session, "ds_forged") is None
-    assert [c.name for c in crud.list_coaches(session)] == ["Ann", "Bob"]
-    assert [c.id for c in crud.coaches_named(session, "Bob")] == [bob.id]
+    assert [c.id for c in crud.list_coaches(session)][-2:] == [ann.id, bob.id]  # oldest first
+    assert [c.id for c in crud.coaches_named(session, f"Bob {tag}")] == [bob.id]
 
     new = crud.rotate_token(session, ann)
     assert new != token
