@@ -105,6 +105,9 @@ def sweep(
     table: dict[str, Any] = dict(params)
     for name, (lo, hi) in ranges.items():
         table[name] = rng.uniform(lo, hi, n)
+    # Load the compiled kernels first: the rate reported is the simulator's, not the time a
+    # new process takes to read numba's cache (about a third of a second).
+    sim.warm_up()
     start = time.perf_counter()
     batch = sim.simulate_batch(model, table, n)
     elapsed = time.perf_counter() - start
