@@ -329,7 +329,31 @@ def viewer_command(
         while not stop.wait(0.5):  # woken by the signal handlers above
             pass
     finally:
+        _exit_if_stuck(VIEWER_STOP_S)
         handle.stop()
+
+
+VIEWER_STOP_S = 15.0
+
+
+def _exit_if_stuck(seconds: float) -> None:
+    """Exit the process ``seconds`` from now if it has not exited by then.
+
+    The viewer keeps no state, so a hard exit loses nothing; without it, a thread of viser's
+    that hangs in its teardown (seen under heavy load) kept the process alive after serve had
+    gone, with nobody left to kill it.  The threads' stacks go to stderr first, to show where.
+    """
+    import faulthandler
+    import threading
+
+    def hard_exit() -> None:
+        print(f"the viewer did not stop within {seconds:g} s: exiting", file=sys.stderr)
+        faulthandler.dump_traceback(all_threads=True)
+        os._exit(1)
+
+    timer = threading.Timer(seconds, hard_exit)
+    timer.daemon = True
+    timer.start()
 
 
 # Children are started with this interpreter, so serve works from any venv without PATH set.
