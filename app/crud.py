@@ -22,7 +22,18 @@ from sqlmodel.sql.expression import Select, SelectOfScalar
 
 from app import arrays
 from app.jobs import send_job
-from app.models import TERMINAL, Coach, Golfer, Job, JobStatus, Result, Swing, utcnow
+from app.models import (
+    TERMINAL,
+    Coach,
+    Golfer,
+    Job,
+    JobStatus,
+    MarkerMapping,
+    Result,
+    Swing,
+    SwingCapture,
+    utcnow,
+)
 from app.schemas import JobCreate, SessionPoint
 from app.security import hash_token, new_token
 
@@ -52,7 +63,7 @@ def get_owned(session: Session, table: type[T], id_: int, coach: Coach) -> T | N
     return row
 
 
-def row_id(row: Coach | Golfer | Swing | Job | Result) -> int:
+def row_id(row: Coach | Golfer | Swing | Job | Result | MarkerMapping | SwingCapture) -> int:
     """The id of a stored row (a row read from the database always has one)."""
     if row.id is None:
         raise ValueError(f"{type(row).__name__} is not stored yet")
@@ -149,8 +160,9 @@ def list_golfers(
     return list(session.exec(q if limit is None else q.limit(limit)).all())
 
 
-def delete(session: Session, row: Golfer | Swing) -> None:
-    """Delete a golfer or a swing; the foreign keys cascade to swings, jobs and results."""
+def delete(session: Session, row: Golfer | Swing | MarkerMapping) -> None:
+    """Delete a golfer, a swing or a marker mapping; the foreign keys cascade to swings, jobs,
+    results and captures."""
     session.delete(row)
     session.commit()
 
@@ -165,13 +177,11 @@ def create_swing(
     recorded_on: dt.date | None = None,
     club: str = "",
     label: str = "",
+    capture: Any = None,
 ) -> Swing:
     """Store a :class:`sim.recording.Recording` as a swing of ``golfer`` (one row, one commit:
-    a rejected upload has written nothing)."""
-    samples = {"t": recording.t, "wrist": recording.wrist, "club": recording.club}
-    if recording.shoulder is not None:
-        samples["shoulder"] = recording.shoulder
-    _, blob = arrays.pack(samples)
+    a rejected upload has written nothing); with the :class:`sim.capture.Capture` it was
+    imported from, if any, in a row of its own in the same commit."""
     swing = Swing(
         golfer_id=row_id(golfer),
         coach_id=row_id(coach),
@@ -179,17 +189,32 @@ def create_swing(
         club=club,
         label=label,
         source=source,
-        n_samples=len(recording.t),
-        duration_s=float(recording.t[-1] - recording.t[0]),
-        has_shoulder=recording.shoulder is not None,
-        phi=recording.phi,
-        plane_residual_mm=recording.plane_residual_mm,
-        samples=blob,
+        n_samples=0,
+        duration_s=0.0,
+        has_shoulder=False,
+        samples=b"",
     )
+    _set_samples(swing, recording)
     session.add(swing)
+    if capture is not None:
+        session.flush()  # the swing's id, for its capture
+        session.add(_capture_row(capture, swing))
     session.commit()
     session.refresh(swing)
     return swing
+
+
+def _set_samples(swing: Swing, recording: Any) -> None:
+    """The swing's samples and the scalars read off them, from a Recording."""
+    samples = {"t": recording.t, "wrist": recording.wrist, "club": recording.club}
+    if recording.shoulder is not None:
+        samples["shoulder"] = recording.shoulder
+    _, swing.samples = arrays.pack(samples)
+    swing.n_samples = len(recording.t)
+    swing.duration_s = float(recording.t[-1] - recording.t[0])
+    swing.has_shoulder = recording.shoulder is not None
+    swing.phi = recording.phi
+    swing.plane_residual_mm = recording.plane_residual_mm
 
 
 def list_swings(
@@ -470,3 +495,126 @@ def swing_bundle(session: Session, swing: Swing) -> SwingBundle:
         bundle.optimize = arrays.unpack(opt.summary, opt.arrays)
     bundle.jobs = swing_jobs(session, swing, newest_first=True)
     return bundle
+
+
+# -- captures ----------------------------------------------------------------------------------
+def _capture_row(capture: Any, swing: Swing) -> SwingCapture:
+    """A :class:`sim.capture.Capture` as stored: its points as npz, the rest as JSON."""
+    from sim.jsonable import finite
+
+    stored = capture.to_json()
+    for key in ("lab", "recording", "segmentation"):
+        stored.pop(key)
+    _, points = arrays.pack({"lab": capture.lab})
+    segmentation = capture.segmentation.to_json()
+    return SwingCapture(
+        swing_id=row_id(swing),
+        coach_id=swing.coach_id,
+        format=capture.source["format"],
+        rate=float(capture.source["rate"]),
+        n_frames=int(capture.source["n_frames"]),
+        units=str(capture.source["units"])[:8],
+        up_axis=capture.frame.up_axis,
+        handedness=capture.frame.handedness,
+        dropped_frames=int(stored["dropped"]["frames"]),
+        overridden=bool(capture.segmentation.given),
+        points=points,
+        summary=finite(stored),
+        segmentation=segmentation,
+        automatic=segmentation,
+    )
+
+
+def capture_of(session: Session, swing: Swing) -> SwingCapture | None:
+    """The capture a swing was imported from (None for a CSV or JSON upload)."""
+    return session.exec(select(SwingCapture).where(SwingCapture.swing_id == swing.id)).first()
+
+
+def stored_capture(row: SwingCapture, segmentation: Mapping[str, Any] | None = None) -> Any:
+    """The :class:`sim.capture.Capture` a row holds, under its segmentation or ``segmentation``."""
+    from sim.capture import Capture
+
+    lab = {
+        path.split(arrays.SEP, 1)[1]: points.tolist()
+        for path, points in arrays.load_arrays(row.points).items()
+    }
+    seg = dict(segmentation if segmentation is not None else row.segmentation)
+    return Capture.from_json({**row.summary, "lab": lab, "segmentation": seg})
+
+
+def _retrim(session: Session, swing: Swing, row: SwingCapture, capture: Any) -> SwingCapture:
+    _set_samples(swing, capture.recording)
+    row.segmentation = capture.segmentation.to_json()
+    row.overridden = bool(capture.segmentation.given)
+    row.summary = {**row.summary, "dropped": capture.dropped()}
+    session.add(swing)
+    session.add(row)
+    session.commit()
+    session.refresh(row)
+    return row
+
+
+def set_segmentation(
+    session: Session, swing: Swing, row: SwingCapture, t_top: float, t_impact: float
+) -> SwingCapture:
+    """A person's top and impact (s from the capture's first frame): the swing's samples are
+    re-trimmed to the new downswing.  :class:`sim.capture.CaptureError` (nothing written) for
+    times the capture cannot take."""
+    capture = stored_capture(row).resegment(t_top=t_top, t_impact=t_impact)
+    return _retrim(session, swing, row, capture)
+
+
+def reset_segmentation(session: Session, swing: Swing, row: SwingCapture) -> SwingCapture:
+    """Back to the automatic segmentation, the swing's samples re-trimmed to it."""
+    return _retrim(session, swing, row, stored_capture(row, row.automatic))
+
+
+# -- marker mappings ---------------------------------------------------------------------------
+def list_mappings(session: Session, coach: Coach) -> list[MarkerMapping]:
+    """The coach's saved marker mappings, by name."""
+    q = select(MarkerMapping).where(MarkerMapping.coach_id == coach.id)
+    return list(session.exec(q.order_by(col(MarkerMapping.name), col(MarkerMapping.id))).all())
+
+
+def _check_name(session: Session, coach: Coach, name: str, own_id: int | None = None) -> None:
+    from sim.capture import BUILT_IN
+
+    if name in BUILT_IN:
+        raise Conflict(f"name: {name!r} is a built-in mapping's name")
+    for other in list_mappings(session, coach):
+        if other.name == name and other.id != own_id:
+            raise Conflict(f"name: the coach has a mapping {name!r} already (id {other.id})")
+
+
+def create_mapping(session: Session, coach: Coach, labels: Mapping[str, Any]) -> MarkerMapping:
+    """Save a marker mapping (a validated :class:`sim.capture.MarkerMap`'s JSON); a name the
+    coach or a built-in has already is a :class:`Conflict`."""
+    _check_name(session, coach, str(labels["name"]))
+    row = MarkerMapping(coach_id=row_id(coach), name=str(labels["name"]), labels=dict(labels))
+    session.add(row)
+    session.commit()
+    session.refresh(row)
+    return row
+
+
+def update_mapping(
+    session: Session, coach: Coach, row: MarkerMapping, labels: Mapping[str, Any]
+) -> MarkerMapping:
+    """Replace a saved mapping's labels (and name) with a validated MarkerMap's JSON."""
+    _check_name(session, coach, str(labels["name"]), row.id)
+    row.name = str(labels["name"])
+    row.labels = dict(labels)
+    row.updated_at = utcnow()
+    session.add(row)
+    session.commit()
+    session.refresh(row)
+    return row
+
+
+def mapping_choices(session: Session, coach: Coach) -> dict[str, dict[str, Any]]:
+    """What an upload's ``mapping`` may name among the coach's own: each saved mapping's
+    MarkerMap JSON under its id (as text) and under its name."""
+    rows = list_mappings(session, coach)
+    out = {row.name: row.labels for row in rows} | {str(row_id(row)): row.labels for row in rows}
+    session.commit()  # the read transaction ends: the upload is read next (see coach_by_token)
+    return out

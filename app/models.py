@@ -80,7 +80,7 @@ class Swing(SQLModel, table=True):
     recorded_on: dt.date
     club: str = Field(default="", max_length=40)
     label: str = Field(default="", max_length=200)
-    source: str = Field(max_length=8)  # "csv" or "json": how it was uploaded
+    source: str = Field(max_length=8)  # "csv", "json", "c3d" or "trc": how it was uploaded
     n_samples: int
     duration_s: float
     has_shoulder: bool
@@ -132,4 +132,56 @@ class Result(SQLModel, table=True):
     summary: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
     # The arrays (histories, residuals) as npz: see app.arrays
     arrays: bytes = Field(sa_type=LargeBinary)
+    created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+
+
+class MarkerMapping(SQLModel, table=True):
+    """A coach's saved marker mapping (his lab's labels): a :class:`sim.capture.MarkerMap`'s
+    JSON, picked by id or name at upload."""
+
+    __tablename__ = "marker_mapping"
+    __table_args__ = NEVER_REUSE_IDS
+
+    id: int | None = Field(default=None, primary_key=True)
+    coach_id: int = _fk("coach.id")
+    name: str = Field(max_length=64)
+    # MarkerMap.to_json(): the slots (wrists, shoulders, club, hub, ball) and their labels
+    labels: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
+    created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+    updated_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+
+
+class SwingCapture(SQLModel, table=True):
+    """The whole capture (C3D or TRC) a swing was imported from: one per such swing.
+
+    The swing's own samples are the downswing a fit takes; this row keeps every frame of the
+    derived points (in the file's axes, m, NaN where not seen) and what was read off them, so
+    that the segmentation can be shown, overridden and reset (docs/capture.md).
+    """
+
+    __tablename__ = "capture"
+    __table_args__ = NEVER_REUSE_IDS
+
+    id: int | None = Field(default=None, primary_key=True)
+    swing_id: int = Field(
+        sa_column=Column(
+            Integer, ForeignKey("swing.id", ondelete="CASCADE"), nullable=False, unique=True
+        )
+    )
+    coach_id: int = _fk("coach.id")
+    format: str = Field(max_length=8)  # "c3d" or "trc"
+    rate: float  # frame rate, Hz
+    n_frames: int
+    units: str = Field(max_length=8)  # the unit the file declared (points are stored in m)
+    up_axis: str = Field(max_length=4)
+    handedness: str = Field(max_length=5)
+    dropped_frames: int  # frames with a derived point not seen, whole capture
+    overridden: bool = False  # the segmentation was set by a person
+    # npz of lab/<point> (frames, 3): see app.arrays
+    points: bytes = Field(sa_type=LargeBinary)
+    # Capture.to_json() without its arrays: source, mapping, labels used, frame, plane, dropped
+    summary: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
+    # The segmentation in use and the automatic one (top, impact, window, reasons)
+    segmentation: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
+    automatic: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
     created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))

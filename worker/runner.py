@@ -163,6 +163,7 @@ class JobRunner:
         progress, cancel = self._progress, self._cancel.is_set
         out: SearchResult
         if kind == "fit":
+            from sim.capture import T_TOP_WINDOW
             from sim.fit import fit
 
             model = options.get("model", "shoulder-arm-club")
@@ -180,6 +181,8 @@ class JobRunner:
                 progress=progress,
                 cancel=cancel,
                 time_budget=budget,
+                # A capture's top is segmented to a few ms: the fit finds it (docs/capture.md).
+                t_top_window=T_TOP_WINDOW if swing.source in ("c3d", "trc") else 0.0,
             )
         elif kind == "optimize":
             from sim.optimize import optimize

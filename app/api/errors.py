@@ -22,9 +22,11 @@ from app.models import Coach
 T = TypeVar("T", bound=SQLModel)
 
 # A 422 lists at most this many errors, each string cut to TEXT_LIMIT characters: an upload
-# with 100 000 bad keys gets a short answer, not one as large as itself.
+# with 100 000 bad keys gets a short answer, not one as large as itself.  A message may be
+# longer (a capture's missing label lists the labels the file has, at most 60 of them).
 MAX_ERRORS = 20
 TEXT_LIMIT = 200
+MSG_LIMIT = 2000
 
 
 def not_found(what: str, id_: int) -> HTTPException:
@@ -58,10 +60,10 @@ def from_pydantic(
 
 
 # -- rendering ---------------------------------------------------------------------------------
-def _text(value: object) -> str:
+def _text(value: object, limit: int = TEXT_LIMIT) -> str:
     """Printable, UTF-8-encodable and short, whatever the request held."""
     text = str(value).encode("utf-8", "backslashreplace").decode("utf-8")
-    return text if len(text) <= TEXT_LIMIT else text[:TEXT_LIMIT] + "..."
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _plain(value: object) -> str | int | float | bool | None:
@@ -79,7 +81,7 @@ def plain_errors(errors: Any) -> list[dict[str, Any]]:
     for e in list(errors)[:MAX_ERRORS]:
         item: dict[str, Any] = {
             "loc": [x if isinstance(x, int) else _text(x) for x in e.get("loc", ())],
-            "msg": _text(e.get("msg", "")),
+            "msg": _text(e.get("msg", ""), MSG_LIMIT),
             "type": _text(e.get("type", "value_error")),
         }
         for key in ("row", "field"):

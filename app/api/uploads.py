@@ -1,4 +1,5 @@
-"""Reading an upload: a multipart CSV form or a JSON body, to a Recording and its metadata.
+"""Reading an upload: a multipart form (a CSV, or a C3D or TRC capture: :mod:`app.api.captures`)
+or a JSON body, to a Recording and its metadata.
 
 Every step is linear in the body's size, and none runs on the event loop.  A thread is not
 enough for a large body, though: ``json.loads``, ``str.split`` and numpy's conversions are
@@ -15,7 +16,7 @@ import multiprocessing
 import os
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -29,14 +30,23 @@ from starlette.concurrency import run_in_threadpool
 
 from app import crud
 from app.api.bodies import THREAD_BYTES, FilePart, is_json, parse_json, parse_multipart
+from app.api.captures import (
+    CAPTURE_FIELDS,
+    FORM_PROPERTIES,
+    CaptureOptions,
+    is_capture,
+    pop_options,
+    read_capture,
+)
 from app.api.errors import from_pydantic, invalid, owned, plain_errors
 from app.models import Coach, Golfer, Swing
 from app.schemas import Club, Label, SwingJSON, SwingMeta
 
 if TYPE_CHECKING:
+    from sim.capture import Capture
     from sim.recording import Recording
 
-FORM_FIELDS = ("file", "date", "club", "label")
+FORM_FIELDS = ("file", "date", "club", "label", *CAPTURE_FIELDS)
 CSV_FORM = {
     "type": "object",
     "required": ["file"],
@@ -45,12 +55,14 @@ CSV_FORM = {
         "file": {
             "type": "string",
             "format": "binary",
-            "description": "UTF-8 CSV: columns t,wrist_y,wrist_z,club_y,club_z"
-            "[,shoulder_y,shoulder_z] in any order, SI units",
+            "description": "told apart by content: a UTF-8 CSV (columns t,wrist_y,wrist_z,club_y,"
+            "club_z[,shoulder_y,shoulder_z] in any order, SI units), or a whole-swing C3D or TRC "
+            "capture (imported and segmented to its downswing: docs/capture.md)",
         },
         "date": {"type": "string", "format": "date", "description": "day of the session"},
         "club": TypeAdapter(Club).json_schema(),
         "label": TypeAdapter(Label).json_schema(),
+        **FORM_PROPERTIES,
     },
 }
 
@@ -59,7 +71,8 @@ CSV_FORM = {
 class Upload:
     recording: Recording
     meta: SwingMeta
-    source: str  # "csv" or "json"
+    source: str  # "csv", "json", "c3d" or "trc"
+    capture: Capture | None = None  # the whole capture a C3D or TRC upload holds
 
 
 def store_upload(session: Session, coach: Coach, golfer_id: int, upload: Upload) -> Swing:
@@ -75,10 +88,11 @@ def store_upload(session: Session, coach: Coach, golfer_id: int, upload: Upload)
         recorded_on=meta.date,
         club=meta.club,
         label=meta.label,
+        capture=upload.capture,
     )
 
 
-def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
+def _read_form(raw: bytes, content_type: str) -> tuple[bytes, SwingMeta, CaptureOptions]:
     form = parse_multipart(raw, content_type)
     upload = form.pop("file", None)
     if not isinstance(upload, FilePart):
@@ -90,12 +104,7 @@ def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
         raise invalid(
             ("body", unknown[0]), f"unknown form field; expected {', '.join(FORM_FIELDS)}"
         )
-    try:
-        text = upload.content.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise invalid(
-            ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
-        ) from exc
+    options = pop_options(form)
     for name, value in form.items():
         if isinstance(value, FilePart):
             raise invalid(("body", name), "a text field, not a file")
@@ -105,7 +114,29 @@ def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
         meta = SwingMeta.model_validate({k: v for k, v in form.items() if str(v).strip()})
     except ValidationError as exc:
         raise from_pydantic(exc) from exc
-    return text, meta
+    return upload.content, meta, options
+
+
+def _read_file(
+    content: bytes, meta: SwingMeta, options: CaptureOptions, mappings: Mapping[str, Any]
+) -> Upload:
+    """A form's file by its content: a C3D or TRC capture imported whole, else a CSV."""
+    from sim.recording import Recording
+
+    if is_capture(content):
+        capture = read_capture(content, options, mappings)
+        return Upload(capture.recording, meta, str(capture.source["format"]), capture)
+    try:
+        text = content.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise invalid(
+            ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
+        ) from exc
+    recording = _recording(lambda: Recording.from_csv(text), ("body", "file"))
+    if options.given():
+        name = options.given()[0]
+        raise invalid(("body", name), "applies to C3D and TRC files only, not to a CSV")
+    return Upload(recording, meta, "csv")
 
 
 def _recording(parse: Callable[[], Any], loc: tuple[str, ...]) -> Any:
@@ -124,14 +155,20 @@ def _recording(parse: Callable[[], Any], loc: tuple[str, ...]) -> Any:
         ) from exc
 
 
-def read_upload(raw: bytes, content_type: str, json_only: bool = False) -> Upload:
-    """The upload in ``raw``: a multipart CSV form (unless ``json_only``) or a JSON body."""
+def read_upload(
+    raw: bytes,
+    content_type: str,
+    json_only: bool = False,
+    mappings: Mapping[str, Any] | None = None,
+) -> Upload:
+    """The upload in ``raw``: a multipart form (unless ``json_only``) or a JSON body;
+    ``mappings`` the coach's saved marker mappings (:func:`app.crud.mapping_choices`)."""
     from sim.recording import Recording
 
     media = content_type.split(";")[0].strip().lower()
     if media == "multipart/form-data" and not json_only:
-        text, meta = _read_csv_form(raw, content_type)
-        return Upload(_recording(lambda: Recording.from_csv(text), ("body", "file")), meta, "csv")
+        content, meta, options = _read_form(raw, content_type)
+        return _read_file(content, meta, options, mappings or {})
     if is_json(content_type):
         try:
             body = SwingJSON.model_validate(parse_json(raw))
@@ -149,10 +186,12 @@ def read_upload(raw: bytes, content_type: str, json_only: bool = False) -> Uploa
     )
 
 
-def _read_in_child(raw: bytes, content_type: str, json_only: bool) -> tuple[Any, ...]:
+def _read_in_child(
+    raw: bytes, content_type: str, json_only: bool, mappings: Mapping[str, Any] | None
+) -> tuple[Any, ...]:
     """:func:`read_upload` with its refusals as plain data (they cross a process boundary)."""
     try:
-        return ("ok", read_upload(raw, content_type, json_only))
+        return ("ok", read_upload(raw, content_type, json_only, mappings))
     except RequestValidationError as exc:
         return ("invalid", plain_errors(exc.errors()))
     except HTTPException as exc:
@@ -188,16 +227,21 @@ def _readers() -> ProcessPoolExecutor:
         return _pool
 
 
-async def parse_upload(raw: bytes, content_type: str, json_only: bool = False) -> Upload:
+async def parse_upload(
+    raw: bytes,
+    content_type: str,
+    json_only: bool = False,
+    mappings: Mapping[str, Any] | None = None,
+) -> Upload:
     """Read the upload off the event loop: a small body in the thread pool, a large one in
     a reader process."""
     if len(raw) <= THREAD_BYTES:
-        return await run_in_threadpool(read_upload, raw, content_type, json_only)
+        return await run_in_threadpool(read_upload, raw, content_type, json_only, mappings)
     global _pool
     try:
         pool = _readers()
         outcome = await asyncio.wrap_future(
-            pool.submit(_read_in_child, raw, content_type, json_only)
+            pool.submit(_read_in_child, raw, content_type, json_only, mappings)
         )
     except BrokenProcessPool:
         with _pool_lock:

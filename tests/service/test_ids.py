@@ -60,5 +60,5 @@ def test_every_sqlite_table_is_autoincrement(api: Api):
     engine = get_engine(api.settings)
     with engine.connect() as conn:
         ddl = dict(conn.execute(sa.text("SELECT name, sql FROM sqlite_master")).all())
-    for table in ("coach", "golfer", "swing", "job", "result"):
+    for table in ("coach", "golfer", "swing", "job", "result", "marker_mapping", "capture"):
         assert "AUTOINCREMENT" in ddl[table].upper(), ddl[table]

@@ -42,13 +42,16 @@ _JSON_UPLOAD_DOC = {
     response_model=SwingPublic,
     openapi_extra=_UPLOAD_DOC,
     responses=answers(401, 404, 413, 415, 422, 503),
-    summary="Upload a CSV recording (multipart field `file`) with date, club and label",
+    summary="Upload a CSV recording or a C3D/TRC capture (multipart field `file`) with date, club and label",
 )
 async def upload_swing(
     golfer_id: Id, request: Request, coach: CoachDep, session: SessionDep
 ) -> Swing:
     # Clients of the first API sent JSON here too: still read, but documented at .../json.
-    upload = await parse_upload(await request.body(), request.headers.get("content-type", ""))
+    mappings = await run_in_threadpool(crud.mapping_choices, session, coach)
+    upload = await parse_upload(
+        await request.body(), request.headers.get("content-type", ""), mappings=mappings
+    )
     return await run_in_threadpool(store_upload, session, coach, golfer_id, upload)
 
 

@@ -1,0 +1,138 @@
+"""Capture files (C3D, TRC) through the upload route: the form fields that steer their import,
+and the import itself (:func:`sim.capture.import_capture`), every problem a one-line 422.
+
+The upload form's ``file`` is told apart by its content (:func:`sim.capture.sniff`), never by
+its name: a C3D or TRC file is imported whole (markers mapped, axes and hand read off the swing,
+the downswing segmented, the swing plane fitted), and the swing stores the downswing a fit takes
+beside the whole capture; a CSV is read as before.  This runs where the rest of the upload is
+read: in the thread pool, or for a large body in a reader process (:mod:`app.api.uploads`), so a
+coach's saved mappings come in as data (:func:`app.crud.mapping_choices`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from app.api.bodies import FilePart
+from app.api.errors import invalid
+
+if TYPE_CHECKING:
+    from sim.capture import Capture, Handedness
+
+CAPTURE_FIELDS = ("mapping", "left_handed", "units", "up_axis")
+_TRUE, _FALSE = ("true", "on", "1", "yes"), ("false", "off", "0", "no")
+UP_AXES = ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
+UNITS = ("mm", "cm", "m")
+FORM_PROPERTIES: dict[str, Any] = {
+    "mapping": {
+        "type": "string",
+        "minLength": 1,
+        "maxLength": 64,
+        "description": "C3D/TRC only: marker mapping, a built-in (plug-in-gait, motive, opensim) "
+        "or the id or name of one of the coach's (/mappings); default the first built-in that fits",
+    },
+    "left_handed": {
+        "type": "boolean",
+        "description": "C3D/TRC only: the golfer swings left-handed (true) or right-handed "
+        "(false); default read off the swing",
+    },
+    "units": {
+        "type": "string",
+        "enum": list(UNITS),
+        "description": "C3D/TRC only: the file's length unit; default the file's own",
+    },
+    "up_axis": {
+        "type": "string",
+        "enum": list(UP_AXES),
+        "description": "C3D/TRC only: the lab's vertical axis; default read off the swing",
+    },
+}
+
+
+@dataclass(frozen=True)
+class CaptureOptions:
+    """What the form says about a capture's import (None: read it off the file)."""
+
+    mapping: str | None = None
+    left_handed: bool | None = None
+    units: str | None = None
+    up_axis: str | None = None
+
+    def given(self) -> list[str]:
+        return [name for name in CAPTURE_FIELDS if getattr(self, name) is not None]
+
+
+def pop_options(form: dict[str, str | FilePart]) -> CaptureOptions:
+    """Take the capture fields out of a parsed form (a blank field is not given), or a 422
+    naming the field."""
+    values: dict[str, str] = {}
+    for name in CAPTURE_FIELDS:
+        value = form.pop(name, None)
+        if isinstance(value, FilePart):
+            raise invalid(("body", name), "a text field, not a file")
+        if value is not None and value.strip():
+            values[name] = value.strip()
+    handed = values.get("left_handed")
+    if handed is not None and handed.lower() not in _TRUE + _FALSE:
+        raise invalid(("body", "left_handed"), "expected true or false", "bool_parsing")
+    for name, allowed in (("units", UNITS), ("up_axis", UP_AXES)):
+        if name in values and values[name].lower() not in allowed:
+            raise invalid(("body", name), f"expected one of {', '.join(allowed)}", "enum")
+    mapping = values.get("mapping")
+    if mapping is not None and (len(mapping) > 64 or not mapping.isprintable()):
+        raise invalid(("body", "mapping"), "a mapping's name or id: 1-64 printable characters")
+    return CaptureOptions(
+        mapping=mapping,
+        left_handed=None if handed is None else handed.lower() in _TRUE,
+        units=values["units"].lower() if "units" in values else None,
+        up_axis=values["up_axis"].lower() if "up_axis" in values else None,
+    )
+
+
+def is_capture(content: bytes) -> bool:
+    """Whether a file is a C3D or TRC capture, by its content.  Anything else goes on to the
+    CSV reader, whose errors name the row and column (as before captures were taken)."""
+    from sim.capture import CaptureError, sniff
+
+    try:
+        return sniff(content) in ("c3d", "trc")
+    except CaptureError:
+        return False
+
+
+def read_capture(
+    content: bytes, options: CaptureOptions, mappings: Mapping[str, dict[str, Any]]
+) -> Capture:
+    """Import a whole capture; ``mappings`` the coach's saved ones by id and name."""
+    from sim.capture import BUILT_IN, CaptureError, MarkerMap, import_capture
+
+    mapping: MarkerMap | str | None = None
+    if options.mapping is not None:
+        if options.mapping in mappings:
+            try:
+                mapping = MarkerMap.from_json(mappings[options.mapping])
+            except CaptureError as exc:
+                raise invalid(("body", "mapping"), str(exc), "mapping") from None
+        elif options.mapping in BUILT_IN:
+            mapping = options.mapping
+        else:
+            known = ", ".join([*BUILT_IN, *sorted(k for k in mappings if not k.isdigit())])
+            raise invalid(
+                ("body", "mapping"),
+                f"no mapping {options.mapping!r} (the coach's ids, or one of: {known})",
+                "mapping",
+            )
+    handedness: Handedness | None = None
+    if options.left_handed is not None:
+        handedness = "left" if options.left_handed else "right"
+    try:
+        return import_capture(
+            content, mapping, handedness, up_axis=options.up_axis, units=options.units
+        )
+    except CaptureError as exc:
+        raise invalid(("body", "file"), str(exc), "capture", field=exc.field) from None
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError) as exc:
+        # A file sim did not foresee: still the upload's fault, and still a 4xx.
+        raise invalid(("body", "file"), f"not a readable capture: {exc}", "capture") from None
