@@ -277,3 +277,103 @@ class Health(BaseModel):
     status: Literal["ok", "unavailable"]
     database: str
     broker: str
+
+
+# -- captures and marker mappings (docs/capture.md) --------------------------------------------
+if TYPE_CHECKING:
+    MappingName: TypeAlias = str
+    MarkerLabel: TypeAlias = str
+else:
+    MappingName = _text_type(64, min_length=1)
+    MarkerLabel = _text_type(200, min_length=1)
+MarkerLabels = Annotated[
+    list[MarkerLabel],
+    Field(min_length=1, max_length=2, description="one label, or two averaged; `A|B` alternatives"),
+]
+FaceOffset = Annotated[
+    float,
+    Field(
+        ge=-0.5, le=0.5, description="m from the second club marker to the face, along the shaft"
+    ),
+]
+
+
+class MappingCreate(Strict):
+    """A marker mapping: which of a lab's labels are which body point (sim.capture.MarkerMap)."""
+
+    name: MappingName
+    left_wrist: MarkerLabels | None = None
+    right_wrist: MarkerLabels | None = None
+    left_shoulder: MarkerLabel | None = None
+    right_shoulder: MarkerLabel | None = None
+    club: MarkerLabels = Field(description="the face centre, or two shaft markers grip side first")
+    face_offset_m: FaceOffset = 0.0
+    hub: MarkerLabels | None = Field(None, description="overrides the shoulders' midpoint")
+    ball: MarkerLabel | None = Field(None, description="with it, impact is the ball-line crossing")
+
+
+class MappingUpdate(Strict):
+    """Changes to a saved mapping; a slot set to null is removed."""
+
+    name: MappingName | None = None
+    left_wrist: MarkerLabels | None = None
+    right_wrist: MarkerLabels | None = None
+    left_shoulder: MarkerLabel | None = None
+    right_shoulder: MarkerLabel | None = None
+    club: MarkerLabels | None = None
+    face_offset_m: FaceOffset | None = None
+    hub: MarkerLabels | None = None
+    ball: MarkerLabel | None = None
+
+
+class MappingPublic(BaseModel):
+    id: int | None = Field(description="null for a built-in mapping")
+    name: str
+    built_in: bool
+    mapping: dict[str, Any] = Field(description="the MarkerMap: each slot's labels")
+    created_at: UTCDateTime | None = None
+    updated_at: UTCDateTime | None = None
+
+
+CaptureTime = Annotated[
+    float, Field(ge=0.0, le=1000.0, description="s from the capture's first frame")
+]
+
+
+class SegmentationSet(Strict):
+    top_s: CaptureTime
+    impact_s: CaptureTime
+
+
+class SegmentationPublic(BaseModel):
+    t_top: float = Field(description="top of the backswing, s from the capture's first frame")
+    t_impact: float = Field(description="impact, s from the capture's first frame")
+    top_reason: str
+    impact_reason: str
+    window: list[float] = Field(description="the downswing with its margin, s: shown, not fitted")
+    given: bool = Field(description="set by a person")
+
+
+class CapturePublic(BaseModel):
+    swing_id: int
+    format: str = Field(description="c3d or trc")
+    rate: float = Field(description="frame rate, Hz")
+    n_frames: int
+    duration_s: float = Field(description="first to last frame, s")
+    units: str = Field(description="the file's length unit (stored in m)")
+    up_axis: str
+    up_reason: str
+    handedness: str
+    handedness_reason: str
+    mapping: str = Field(description="the marker mapping applied")
+    labels_used: dict[str, Any] = Field(description="the file's labels behind each point")
+    segmentation: SegmentationPublic
+    automatic: SegmentationPublic = Field(description="the segmentation read off the capture")
+    overridden: bool
+    dropped_frames: int = Field(description="frames with a point not seen, whole capture")
+    dropped: dict[str, Any] = Field(
+        description="frames, downswing_frames, fitted_samples, and each point's gaps as "
+        "[first, last] file frames"
+    )
+    phi: float = Field(description="the downswing's swing-plane inclination, rad")
+    plane_residual_mm: float

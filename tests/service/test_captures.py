@@ -1,0 +1,386 @@
+"""Capture files through the service (issue 11): C3D and TRC uploads told apart by content,
+imported whole and segmented, fitted by a real worker, their segmentation shown, overridden and
+reset, coaches' marker mappings; every bad file a one-line 422 that stored nothing, on both
+databases.  The captures are G. M. Hunt's fitted swing, recorded as a lab does
+(:mod:`sim.capture.synthetic`, written by the ``c3d`` library and sim's TRC writer), so every
+number has a known truth."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from tests.utils.api import Api
+
+NOISE_MM = 3.0
+#: name -> (synthetic_capture options, format)
+CAPTURES = {
+    # 240 Hz, Z up, plug-in gait, 2 % of the frames with a marker dropped.
+    "c3d-240-z": ({"rate": 240.0, "up": "z", "drop_fraction": 0.02, "seed": 1}, "c3d"),
+    # 500 Hz, Y up, with 30 more markers: over 256 kB, so read in a reader process.
+    "c3d-500-y": ({"rate": 500.0, "up": "y", "seed": 2, "fillers": 30}, "c3d"),
+    "trc-left": ({"rate": 240.0, "left_handed": True, "seed": 3}, "trc"),
+}
+
+
+@lru_cache
+def capture(name: str) -> tuple[bytes, object]:
+    """(file bytes, truth) of a synthetic capture."""
+    from sim.capture.synthetic import synthetic_capture
+    from sim.capture.trc import write_trc
+    from sim.presets import preset
+
+    options, fmt = CAPTURES[name]
+    model, params = preset("gmh")
+    markers, truth = synthetic_capture(model, params, noise_mm=NOISE_MM, **options)
+    data = markers.to_c3d() if fmt == "c3d" else write_trc(markers, "swing.trc").encode()
+    return data, truth
+
+
+@lru_cache
+def renamed_capture() -> bytes:
+    """The 240 Hz capture with a lab's own labels, which no built-in mapping knows."""
+    from sim.capture.markers import MarkerData
+    from sim.capture.synthetic import synthetic_capture
+    from sim.presets import preset
+
+    model, params = preset("gmh")
+    markers, _ = synthetic_capture(model, params, noise_mm=NOISE_MM, rate=240.0, seed=4)
+    labels = tuple(f"Guy:{label}_x" for label in markers.labels)
+    return MarkerData(labels, markers.rate, markers.points).to_c3d()
+
+
+def upload(api: Api, token: str, golfer_id: int, data: bytes, name: str = "swing.csv", **form):
+    return api.request(
+        "POST", f"/golfers/{golfer_id}/swings", token, files={"file": (name, data)}, data=form
+    )
+
+
+def refused(api: Api, token: str, golfer_id: int, data: bytes, **form) -> str:
+    """Upload a file that must be refused: one 422 whose message is one line, nothing stored."""
+    before = api.rows()
+    r = upload(api, token, golfer_id, data, **form)
+    assert r.status_code == 422, (r.status_code, r.text[:500])
+    assert api.rows() == before
+    (problem,) = r.json()["detail"]
+    assert "\n" not in problem["msg"] and problem["msg"], problem
+    return problem["msg"]
+
+
+@pytest.fixture
+def coach(backend_api):
+    token = backend_api.coach()
+    return backend_api, token, backend_api.golfer(token)["id"]
+
+
+# -- uploads by content -------------------------------------------------------------------------
+@pytest.mark.parametrize("name", sorted(CAPTURES))
+def test_captures_are_told_apart_by_content_imported_and_segmented(coach, name):
+    api, token, golfer_id = coach
+    data, truth = capture(name)
+    options, fmt = CAPTURES[name]
+    before = api.rows()
+    # A misleading file name: the content decides.
+    r = upload(api, token, golfer_id, data, name="swing.csv", label=name)
+    assert r.status_code == 201, r.text[:500]
+    swing = r.json()
+    assert swing["source"] == fmt and swing["label"] == name
+    assert api.rows() == {
+        **before,
+        "Swing": before["Swing"] + 1,
+        "SwingCapture": before["SwingCapture"] + 1,
+    }
+    cap = api.request("GET", f"/swings/{swing['id']}/capture", token).json()
+    rate = options["rate"]
+    assert (cap["format"], cap["rate"]) == (fmt, rate)
+    assert cap["up_axis"] == "+" + options.get("up", "z")
+    assert cap["handedness"] == ("left" if options.get("left_handed") else "right")
+    assert cap["mapping"] == "plug-in-gait" and not cap["overridden"]
+    seg = cap["segmentation"]
+    # docs/capture.md: the top within 5 ms of the truth on such captures (10 ms allowed here),
+    # impact, with a ball marker, within 0.1 ms (1 ms allowed).
+    assert abs(seg["t_top"] - truth.t_top) < 0.010, (seg, truth.t_top)
+    assert abs(seg["t_impact"] - truth.t_impact) < 0.001, (seg, truth.t_impact)
+    assert seg["top_reason"] and seg["impact_reason"].startswith("the club face crosses")
+    assert seg["window"] == pytest.approx([seg["t_top"] - 0.05, seg["t_impact"] + 0.05])
+    # Every dropped marker is one the import uses: each such frame has a point not seen.
+    dropped = {int(f) for frames in truth.dropped.values() for f in frames}
+    assert cap["dropped_frames"] == len(dropped)
+    # The swing is the downswing: the frames from the top to the last before impact.
+    t = np.arange(cap["n_frames"]) / rate
+    n = int(((t >= seg["t_top"] - 1e-9) & (t < seg["t_impact"])).sum())
+    assert swing["n_samples"] == n
+    detail = api.request("GET", f"/swings/{swing['id']}", token).json()
+    # Times from the top: the first frame is the first at or after it.
+    assert 0.0 <= detail["recording"]["t"][0] < 1.0 / rate and len(detail["recording"]["t"]) == n
+    missing = sum(v is None for v in detail["recording"]["club_y"])
+    assert missing == sum(
+        1
+        for f in truth.dropped.get("ClubHead", [])
+        if seg["t_top"] - 1e-9 <= f / rate and f / rate < seg["t_impact"]
+    )
+
+
+def test_a_fit_of_an_uploaded_capture_finds_the_noise_and_the_speed(backend_env, start_worker):
+    from sim.presets import preset
+    from sim.simulate import simulate
+
+    api = Api(backend_env)
+    try:
+        start_worker(backend_env)
+        token = api.coach()
+        golfer_id = api.golfer(token)["id"]
+        data, _ = capture("c3d-240-z")
+        swing = upload(api, token, golfer_id, data).json()
+        job = api.job(token, swing["id"], kind="fit", time_budget=60)
+        done = api.wait(token, job["id"], timeout=300)
+        assert done["status"] == "succeeded", done
+        fit = api.request("GET", f"/jobs/{job['id']}/result", token).json()["data"]
+    finally:
+        api.close()
+    model, params = preset("gmh")
+    truth = simulate(model, params).impact_speed
+    # The residual is the noise (3 mm per coordinate) within 20 %; the speed within 1 %:
+    # the fitted top (t_top free within 30 ms) makes both so (docs/capture.md).
+    assert abs(fit["rms_residual_mm"] / NOISE_MM - 1.0) < 0.20, fit["rms_residual_mm"]
+    assert abs(fit["impact_speed"] / truth - 1.0) < 0.01, (fit["impact_speed"], truth)
+    assert abs(fit["t_top"]) < 0.01
+
+
+# -- bad files ----------------------------------------------------------------------------------
+def _gap_over_release() -> bytes:
+    """The 240 Hz capture with the club head unseen for 50 ms over the release."""
+    from sim.capture.markers import MarkerData
+    from sim.capture.synthetic import synthetic_capture
+    from sim.presets import preset
+
+    model, params = preset("gmh")
+    markers, truth = synthetic_capture(model, params, noise_mm=NOISE_MM, rate=240.0)
+    points = np.array(markers.points)
+    gap = (markers.t > truth.t_impact - 0.07) & (markers.t < truth.t_impact - 0.02)
+    points[gap, markers.labels.index("ClubHead")] = np.nan
+    return MarkerData(markers.labels, markers.rate, points).to_c3d()
+
+
+def test_bad_capture_files_are_one_line_422s_that_store_nothing(coach):
+    api, token, golfer_id = coach
+    c3d, _ = capture("c3d-240-z")
+    trc = capture("trc-left")[0].decode()
+    msg = refused(api, token, golfer_id, c3d[: len(c3d) // 2])
+    assert "truncated C3D" in msg
+    msg = refused(api, token, golfer_id, c3d[:2] + bytes(10) + c3d[12:])
+    assert "corrupt C3D" in msg
+    lines = trc.splitlines()
+    lines[2] = lines[2].replace("240", "abc", 1)
+    msg = refused(api, token, golfer_id, "\n".join(lines).encode())
+    assert msg.startswith("field DataRate:")
+    msg = refused(api, token, golfer_id, c3d, mapping="motive")
+    assert "motive lacks LShoulderTop" in msg and "the file has LWRA, LWRB" in msg
+    msg = refused(api, token, golfer_id, renamed_capture())
+    assert "no built-in mapping fits" in msg and "Guy:LWRA_x" in msg
+    msg = refused(api, token, golfer_id, _gap_over_release())
+    assert msg.startswith("marker ClubHead, frames ") and "spans the release" in msg
+    # The form's own fields.
+    assert "no mapping 'lab'" in refused(api, token, golfer_id, c3d, mapping="lab")
+    assert refused(api, token, golfer_id, c3d, up_axis="w")
+    assert refused(api, token, golfer_id, c3d, left_handed="maybe")
+    # A handedness the swing contradicts.
+    assert "left" in refused(api, token, golfer_id, c3d, left_handed="true")
+    # Capture options on a CSV.
+    from tests.utils.api import swing_csv
+
+    msg = refused(api, token, golfer_id, swing_csv().encode(), mapping="plug-in-gait")
+    assert "C3D and TRC" in msg
+
+
+def test_the_form_overrides_are_applied(coach):
+    api, token, golfer_id = coach
+    c3d, truth = capture("c3d-240-z")
+    swing = upload(api, token, golfer_id, c3d, left_handed="false", up_axis="z", units="mm")
+    assert swing.status_code == 201, swing.text[:300]
+    cap = api.request("GET", f"/swings/{swing.json()['id']}/capture", token).json()
+    assert (cap["handedness"], cap["up_axis"], cap["units"]) == ("right", "+z", "mm")
+    assert abs(cap["segmentation"]["t_impact"] - truth.t_impact) < 0.001
+
+
+# -- the segmentation -----------------------------------------------------------------------------
+def test_a_segmentation_override_retrims_the_swing_and_resets(coach):
+    api, token, golfer_id = coach
+    c3d, _ = capture("c3d-240-z")
+    swing = upload(api, token, golfer_id, c3d).json()
+    path = f"/swings/{swing['id']}/segmentation"
+    auto = api.request("GET", f"/swings/{swing['id']}/capture", token).json()["segmentation"]
+    top, impact = auto["t_top"] + 0.02, auto["t_impact"] - 0.01
+    r = api.request("PUT", path, token, json={"top_s": top, "impact_s": impact})
+    assert r.status_code == 200, r.text[:300]
+    cap = r.json()
+    seg = cap["segmentation"]
+    assert cap["overridden"] and seg["given"] and cap["automatic"] == auto
+    assert (seg["t_top"], seg["t_impact"]) == (top, impact)
+    assert seg["top_reason"] == seg["impact_reason"] == "given"
+    t = np.arange(cap["n_frames"]) / cap["rate"]
+    n = int(((t >= top - 1e-9) & (t < impact)).sum())
+    stored = api.request("GET", f"/swings/{swing['id']}", token).json()
+    assert stored["n_samples"] == len(stored["recording"]["t"]) == n < swing["n_samples"]
+    # Times the capture cannot take: 422 naming the field, nothing changed.
+    for body, field in (
+        ({"top_s": impact, "impact_s": top}, "impact_s"),
+        ({"top_s": top, "impact_s": 999.0}, "impact_s"),
+        ({"top_s": "0.5", "impact_s": impact}, "top_s"),
+    ):
+        r = api.request("PUT", path, token, json=body)
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"][:2] == ["body", field], r.text
+        again = api.request("GET", f"/swings/{swing['id']}", token).json()
+        assert again["n_samples"] == n
+    r = api.request("DELETE", path, token)
+    assert r.status_code == 200 and r.json()["segmentation"] == auto and not r.json()["overridden"]
+    assert (
+        api.request("GET", f"/swings/{swing['id']}", token).json()["n_samples"]
+        == swing["n_samples"]
+    )
+
+
+def test_a_csv_swing_has_no_capture(coach):
+    from tests.utils.api import swing_csv
+
+    api, token, golfer_id = coach
+    swing = api.upload_csv(token, golfer_id, swing_csv())
+    r = api.request("GET", f"/swings/{swing['id']}/capture", token)
+    assert r.status_code == 404 and "uploaded as CSV" in r.json()["detail"]
+    r = api.request(
+        "PUT", f"/swings/{swing['id']}/segmentation", token, json={"top_s": 0, "impact_s": 0.1}
+    )
+    assert r.status_code == 404
+
+
+# -- marker mappings ------------------------------------------------------------------------------
+LAB = {
+    "name": "lab",
+    "left_wrist": ["Guy:LWRA_x", "LWRB_x"],
+    "right_wrist": ["RWRA_x", "RWRB_x"],
+    "left_shoulder": "LSHO_x",
+    "right_shoulder": "RSHO_x",
+    "club": ["ClubHead_x"],
+    "ball": "Ball_x",
+}
+
+
+def test_a_coachs_mapping_reads_his_labs_files(coach):
+    api, token, golfer_id = coach
+    listed = api.request("GET", "/mappings", token).json()
+    assert [m["name"] for m in listed if m["built_in"]] == ["plug-in-gait", "motive", "opensim"]
+    r = api.request("POST", "/mappings", token, json=LAB)
+    assert r.status_code == 201, r.text
+    mapping = r.json()
+    assert mapping["mapping"]["club"] == ["ClubHead_x"] and not mapping["built_in"]
+    for chosen in (str(mapping["id"]), "lab"):
+        r = upload(api, token, golfer_id, renamed_capture(), mapping=chosen)
+        assert r.status_code == 201, r.text[:500]
+        cap = api.request("GET", f"/swings/{r.json()['id']}/capture", token).json()
+        assert cap["mapping"] == "lab" and cap["labels_used"]["wrist"] == [
+            "Guy:LWRA_x",
+            "Guy:LWRB_x",
+        ]
+    path = f"/mappings/{mapping['id']}"
+    r = api.request("PATCH", path, token, json={"name": "lab 2", "ball": None})
+    assert (
+        r.status_code == 200 and r.json()["mapping"]["ball"] is None and r.json()["name"] == "lab 2"
+    )
+    assert api.request("GET", path, token).json()["name"] == "lab 2"
+    # Names are the coach's own and not a built-in's; labels are labels.
+    before = api.rows()
+    for body, code in (
+        ({**LAB, "name": "lab 2"}, 409),
+        ({**LAB, "name": "motive"}, 409),
+        ({**LAB, "club": ["a", "b", "c"]}, 422),
+        ({**LAB, "club": ["__"]}, 422),
+        ({**LAB, "face_offset_m": 2.0}, 422),
+        ({**LAB, "extra": 1}, 422),
+    ):
+        r = api.request("POST", "/mappings", token, json=body)
+        assert r.status_code == code, (body, r.text)
+    assert api.request("PATCH", path, token, json={"club": None}).status_code == 422
+    assert api.rows() == before
+    assert api.request("DELETE", path, token).status_code == 204
+    assert api.request("GET", path, token).status_code == 404
+    assert "no mapping" in refused(api, token, golfer_id, renamed_capture(), mapping="lab 2")
+
+
+def test_another_coachs_captures_and_mappings_are_404(coach):
+    api, token, golfer_id = coach
+    swing = upload(api, token, golfer_id, capture("c3d-240-z")[0]).json()
+    mapping = api.request("POST", "/mappings", token, json=LAB).json()
+    other = api.coach("other")
+    before = api.rows()
+    seg = {"top_s": 1.0, "impact_s": 1.2}
+    for method, path, body in (
+        ("GET", f"/swings/{swing['id']}/capture", None),
+        ("PUT", f"/swings/{swing['id']}/segmentation", seg),
+        ("DELETE", f"/swings/{swing['id']}/segmentation", None),
+        ("GET", f"/mappings/{mapping['id']}", None),
+        ("PATCH", f"/mappings/{mapping['id']}", {"name": "mine"}),
+        ("DELETE", f"/mappings/{mapping['id']}", None),
+    ):
+        r = api.request(method, path, other, json=body)
+        assert r.status_code == 404, (method, path, r.text)
+    assert api.rows() == before
+    assert [m for m in api.request("GET", "/mappings", other).json() if not m["built_in"]] == []
+    # His uploads cannot name the first coach's mapping either.
+    golfer2 = api.golfer(other)["id"]
+    assert "no mapping" in refused(
+        api, other, golfer2, renamed_capture(), mapping=str(mapping["id"])
+    )
+
+
+# -- hypothesis: damaged capture files through the upload route -----------------------------------
+@st.composite
+def damaged_captures(draw) -> bytes:
+    """A real capture damaged as files are: cut short, bytes flipped, a stretch overwritten."""
+    data = bytearray(capture(draw(st.sampled_from(["c3d-240-z", "trc-left"])))[0])
+    how = draw(st.sampled_from(["truncate", "flip", "overwrite", "flip-header"]))
+    if how == "truncate":
+        data = data[: draw(st.integers(0, len(data) - 1))]
+    elif how in ("flip", "flip-header"):
+        end = 1024 if how == "flip-header" else len(data)
+        for _ in range(draw(st.integers(1, 8))):
+            i = draw(st.integers(0, min(end, len(data)) - 1))
+            data[i] ^= draw(st.integers(1, 255))
+    else:
+        start = draw(st.integers(0, len(data) - 1))
+        data[start : start + draw(st.integers(1, 64))] = draw(st.binary(min_size=1, max_size=64))
+    return bytes(data)
+
+
+@pytest.fixture
+def target(backend_api):
+    token = backend_api.coach("fuzz")
+    return backend_api, token, backend_api.golfer(token)["id"]
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(data=damaged_captures())
+def test_damaged_captures_are_stored_whole_or_refused(target, data):
+    api, token, golfer_id = target
+    before = api.rows()
+    r = upload(api, token, golfer_id, data)
+    assert r.status_code == 201 or 400 <= r.status_code < 500, (r.status_code, r.text[:500])
+    event(str(r.status_code))
+    after = api.rows()
+    if r.status_code != 201:
+        assert r.json()["detail"] and after == before, r.text[:500]
+        return
+    source = r.json()["source"]
+    added = {"Swing": 1, "SwingCapture": 1 if source in ("c3d", "trc") else 0}
+    assert after == {k: v + added.get(k, 0) for k, v in before.items()}
+    if source in ("c3d", "trc"):
+        cap = api.request("GET", f"/swings/{r.json()['id']}/capture", token)
+        assert cap.status_code == 200 and cap.json()["n_frames"] > 0
