@@ -15,8 +15,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from pydantic import TypeAdapter, ValidationError
+
 from app.api.bodies import FilePart
 from app.api.errors import invalid
+from app.schemas import MappingName
 
 if TYPE_CHECKING:
     from sim.capture import Capture, Handedness
@@ -27,9 +30,7 @@ UP_AXES = ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
 UNITS = ("mm", "cm", "m")
 FORM_PROPERTIES: dict[str, Any] = {
     "mapping": {
-        "type": "string",
-        "minLength": 1,
-        "maxLength": 64,
+        **TypeAdapter(MappingName).json_schema(),
         "description": "C3D/TRC only: marker mapping, a built-in (plug-in-gait, motive, opensim) "
         "or the id or name of one of the coach's (/mappings); default the first built-in that fits",
     },
@@ -81,8 +82,11 @@ def pop_options(form: dict[str, str | FilePart]) -> CaptureOptions:
         if name in values and values[name].lower() not in allowed:
             raise invalid(("body", name), f"expected one of {', '.join(allowed)}", "enum")
     mapping = values.get("mapping")
-    if mapping is not None and (len(mapping) > 64 or not mapping.isprintable()):
-        raise invalid(("body", "mapping"), "a mapping's name or id: 1-64 printable characters")
+    if mapping is not None:
+        try:
+            TypeAdapter(MappingName).validate_python(mapping)
+        except ValidationError as exc:
+            raise invalid(("body", "mapping"), exc.errors()[0]["msg"]) from None
     return CaptureOptions(
         mapping=mapping,
         left_handed=None if handed is None else handed.lower() in _TRUE,

@@ -87,6 +87,17 @@ class Mark:
 
 
 @dataclass(frozen=True)
+class Band:
+    """A shaded stretch of the x axis under the series (a chosen window of time)."""
+
+    lo: float
+    hi: float
+    name: str
+    colour: str = SKY
+    opacity: float = 0.18
+
+
+@dataclass(frozen=True)
 class Scale:
     """Data interval [lo, hi] of one axis, linear or log10, mapped to a fraction 0…1."""
 
@@ -372,6 +383,7 @@ def line_chart(
     y_domain: tuple[float, float] | None = None,
     marks: Sequence[Mark] = (),
     caption: str = "",
+    bands: Sequence[Band] = (),
 ) -> Markup:
     """A responsive line (or point) chart of ``series``; see the module docstring.
 
@@ -379,7 +391,8 @@ def line_chart(
     the span to draw; ``y_zero``: the y axis starts at 0 (magnitudes); ``y_domain``: a span
     the y axis covers besides the data (two charts on one scale); ``equal_aspect``: one
     metre is one metre on both axes (positions in the plane), the plot's height following its
-    width.  ``marks``: labelled points over the series (peaks)."""
+    width.  ``marks``: labelled points over the series (peaks); ``bands``: shaded stretches
+    of x under them (a window of time), each in the legend."""
     pts = [p for s in series for p in _finite_pairs(s)] + [(m.x, m.y) for m in marks]
     if not pts:
         return empty_chart(chart_id, title)
@@ -424,6 +437,18 @@ def line_chart(
     drawn: list[str] = []
     legend: list[str] = []
     labels: list[_Label] = []
+    for band in bands:
+        a, b = (VIEW * min(max(sx.frac(v), 0.0), 1.0) for v in (band.lo, band.hi))
+        drawn.append(
+            f'<rect class="band" data-band="{_attr(band.name)}" x="{a:.1f}" y="0" '
+            f'width="{max(b - a, 0.0):.1f}" height="{height:.1f}" fill="{band.colour}" '
+            f'fill-opacity="{band.opacity:g}"/>'
+        )
+        swatch = (
+            '<svg class="swatch" viewBox="0 0 28 12" aria-hidden="true"><rect x="1" y="1" '
+            f'width="26" height="10" fill="{band.colour}" fill-opacity="{band.opacity:g}"/></svg>'
+        )
+        legend.append(_legend_item(band.name, swatch))
     for i, s in enumerate(series):
         colour = s.colour or PALETTE[i % len(PALETTE)]
         data = _finite_pairs(s)

@@ -26,6 +26,7 @@ from app.api.errors import owned, plain_errors
 from app.api.uploads import parse_upload, store_upload
 from app.dashboard import views
 from app.dashboard.auth import JsonCoach, PageCoach, clear_session, set_session
+from app.dashboard.captures import capture_view
 from app.models import TERMINAL, Coach, Golfer, Job, Swing
 from app.schemas import FitJob, JobPublic, OptimizeJob
 from app.viewer import grants
@@ -147,8 +148,17 @@ def _golfer_page(
         swings=crud.list_swings(session, golfer, newest_first=True),
         charts=views.golfer_trend_charts(sessions),
         latest={s.swing_id: s for s in sessions},
+        mappings=_mapping_names(session, coach),
         error=error,
     )
+
+
+def _mapping_names(session: SessionDep, coach: Coach) -> list[tuple[str, str]]:
+    """(value, label) of the marker mappings an upload may name: built-ins, then his own."""
+    from sim.capture import BUILT_IN
+
+    own = [(str(m.id), f"{m.name} (yours)") for m in crud.list_mappings(session, coach)]
+    return [(name, name) for name in BUILT_IN] + own
 
 
 @router.get("/golfers/{golfer_id}", response_class=HTMLResponse)
@@ -163,8 +173,11 @@ async def upload_swing(
     golfer_id: Id, request: Request, coach: PageCoach, session: SessionDep
 ) -> Response:
     # As in the API: the upload is read off the event loop, then stored in the thread pool.
+    mappings = await run_in_threadpool(crud.mapping_choices, session, coach)
     try:
-        upload = await parse_upload(await request.body(), request.headers.get("content-type", ""))
+        upload = await parse_upload(
+            await request.body(), request.headers.get("content-type", ""), mappings=mappings
+        )
     except (HTTPException, RequestValidationError) as exc:
         return await run_in_threadpool(_rejected, request, coach, session, golfer_id, exc)
     swing = await run_in_threadpool(store_upload, session, coach, golfer_id, upload)
@@ -195,6 +208,7 @@ def _swing_page(
 ) -> HTMLResponse:
     bundle = crud.swing_bundle(session, swing)
     golfer = session.get(Golfer, swing.golfer_id)
+    capture = crud.capture_of(session, swing)
     return _render(
         request,
         "swing.html",
@@ -208,6 +222,7 @@ def _swing_page(
         active=[j for j in bundle.jobs if j.status not in TERMINAL],
         error=error,
         loose_fraction=views.LOOSE_FRACTION,
+        capture=None if capture is None else capture_view(capture),
     )
 
 
@@ -216,6 +231,49 @@ def swing_page(
     swing_id: Id, request: Request, coach: PageCoach, session: SessionDep
 ) -> HTMLResponse:
     return _swing_page(request, coach, session, owned(session, Swing, swing_id, coach))
+
+
+@router.post("/swings/{swing_id}/segmentation")
+def segmentation(
+    swing_id: Id,
+    request: Request,
+    coach: PageCoach,
+    session: SessionDep,
+    top_s: str = Form(""),
+    impact_s: str = Form(""),
+    action: str = Form("set"),
+) -> Response:
+    """Set the capture's top and impact (re-trimming the swing), or reset them."""
+    from sim.capture import CaptureError
+
+    swing = owned(session, Swing, swing_id, coach)
+    row = crud.capture_of(session, swing)
+    if row is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"swing {swing_id} has no capture")
+    try:
+        if action == "reset":
+            crud.reset_segmentation(session, swing, row)
+        else:
+            crud.set_segmentation(session, swing, row, _seconds(top_s), _seconds(impact_s))
+    except (CaptureError, ValueError) as exc:
+        session.rollback()
+        session.refresh(swing)
+        return _swing_page(
+            request,
+            coach,
+            session,
+            swing,
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            f"Segmentation not changed: {exc}",
+        )
+    return _see_other(f"/dashboard/swings/{swing_id}#capture")
+
+
+def _seconds(text: str) -> float:
+    value = float(text.strip()) if text.strip().replace(".", "", 1).isdigit() else None
+    if value is None:
+        raise ValueError(f"{text[:20]!r} is not a time in seconds (like 1.234)")
+    return value
 
 
 @router.post("/swings/{swing_id}/jobs")

@@ -42,7 +42,9 @@ OPERATIONS = {
     "read_golfer", "update_golfer", "delete_golfer", "list_golfer_results",
     "read_golfer_history", "upload_swing", "upload_swing_json", "list_swings", "read_swing",
     "delete_swing", "list_swing_results", "create_job", "list_swing_jobs", "list_jobs",
-    "read_job", "cancel_job", "read_job_result",
+    "read_job", "cancel_job", "read_job_result", "read_capture", "set_segmentation",
+    "reset_segmentation", "create_mapping", "list_mappings", "read_mapping", "update_mapping",
+    "delete_mapping",
 }  # fmt: skip
 
 
