@@ -280,12 +280,15 @@ class Health(BaseModel):
 
 
 # -- captures and marker mappings (docs/capture.md) --------------------------------------------
+# A label, or |-separated alternatives, each with something to match after any "Subject:"
+# prefix besides blanks and _ - . (which matching ignores: sim.capture.mapping).
+_ALTERNATIVE = r"[^|\x00-\x1f\x7f]*?[^\s_\-.:|\x00-\x1f\x7f][^:|\x00-\x1f\x7f]*"
+LABEL_PATTERN = f"^{_ALTERNATIVE}(\\|{_ALTERNATIVE})*$"
+MarkerLabel = Annotated[str, Field(min_length=1, max_length=200, pattern=LABEL_PATTERN)]
 if TYPE_CHECKING:
     MappingName: TypeAlias = str
-    MarkerLabel: TypeAlias = str
 else:
     MappingName = _text_type(64, min_length=1)
-    MarkerLabel = _text_type(200, min_length=1)
 MarkerLabels = Annotated[
     list[MarkerLabel],
     Field(min_length=1, max_length=2, description="one label, or two averaged; `A|B` alternatives"),

@@ -61,7 +61,7 @@ def capture_view(row: SwingCapture) -> CaptureView:
         title="The whole capture: club-head speed",
         x_label="time from the first frame (s)",
         y_label="m/s",
-        chart_id="capture",
+        chart_id="capture-speed",
         x_unit="s",
         y_unit="m/s",
         y_zero=True,
