@@ -316,7 +316,7 @@ class MappingCreate(Strict):
 
 
 class MappingUpdate(Strict):
-    """Changes to a saved mapping; a slot set to null is removed."""
+    """Changes to a saved mapping; a slot set to null is removed (name and club: unchanged)."""
 
     name: MappingName | None = None
     left_wrist: MarkerLabels | None = None

@@ -134,8 +134,9 @@ def test_a_fit_of_an_uploaded_capture_finds_the_noise_and_the_speed(backend_env,
         start_worker(backend_env)
         token = api.coach()
         golfer_id = api.golfer(token)["id"]
-        data, _ = capture("c3d-240-z")
+        data, capture_truth = capture("c3d-240-z")
         swing = upload(api, token, golfer_id, data).json()
+        seg = api.request("GET", f"/swings/{swing['id']}/capture", token).json()["segmentation"]
         job = api.job(token, swing["id"], kind="fit", time_budget=60)
         done = api.wait(token, job["id"], timeout=300)
         assert done["status"] == "succeeded", done
@@ -148,7 +149,9 @@ def test_a_fit_of_an_uploaded_capture_finds_the_noise_and_the_speed(backend_env,
     # the fitted top (t_top free within 30 ms) makes both so (docs/capture.md).
     assert abs(fit["rms_residual_mm"] / NOISE_MM - 1.0) < 0.20, fit["rms_residual_mm"]
     assert abs(fit["impact_speed"] / truth - 1.0) < 0.01, (fit["impact_speed"], truth)
-    assert abs(fit["t_top"]) < 0.01
+    # The fitted top (on the swing's clock, from the segmented top) lands on the truth: the
+    # segmentation's few ms (6.9 ms early on this capture) are the fit's to find.
+    assert abs(seg["t_top"] + fit["t_top"] - capture_truth.t_top) < 0.001
 
 
 # -- bad files ----------------------------------------------------------------------------------
@@ -303,7 +306,10 @@ def test_a_coachs_mapping_reads_his_labs_files(coach):
     ):
         r = api.request("POST", "/mappings", token, json=body)
         assert r.status_code == code, (body, r.text)
-    assert api.request("PATCH", path, token, json={"club": None}).status_code == 422
+    assert api.request("PATCH", path, token, json={"club": None}).json()["mapping"]["club"] == [
+        "ClubHead_x"
+    ]
+    assert api.request("PATCH", path, token, json={"club": ["_"]}).status_code == 422
     assert api.rows() == before
     assert api.request("DELETE", path, token).status_code == 204
     assert api.request("GET", path, token).status_code == 404

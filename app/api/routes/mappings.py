@@ -84,13 +84,16 @@ def read(mapping_id: Id, coach: CoachDep, session: SessionDep) -> MappingPublic:
     operation_id="update_mapping",
     response_model=MappingPublic,
     responses=answers(401, 404, 409, 413, 415, 422, 503),
-    summary="Change a marker mapping's name or labels (null removes a slot)",
+    summary="Change a marker mapping's name or labels (null removes a slot; name and club stay)",
 )
 def update(
     mapping_id: Id, body: MappingUpdate, coach: CoachDep, session: SessionDep
 ) -> MappingPublic:
     row = owned(session, MarkerMapping, mapping_id, coach)
-    merged = {**row.labels, **body.model_dump(exclude_unset=True)}
+    changes = body.model_dump(exclude_unset=True)
+    # Every mapping has a name and a club: null leaves them as they are.
+    changes = {k: v for k, v in changes.items() if v is not None or k not in ("name", "club")}
+    merged = {**row.labels, **changes}
     return _public(crud.update_mapping(session, coach, row, _validated(merged)))
 
 
