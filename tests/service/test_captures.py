@@ -155,8 +155,8 @@ def test_a_fit_of_an_uploaded_capture_finds_the_noise_and_the_speed(backend_env,
 
 
 # -- bad files ----------------------------------------------------------------------------------
-def _gap_over_release() -> bytes:
-    """The 240 Hz capture with the club head unseen for 50 ms over the release."""
+def _unseen(label: str, when) -> bytes:
+    """The 240 Hz capture with ``label`` unseen in the frames ``when(t, truth)`` selects."""
     from sim.capture.markers import MarkerData
     from sim.capture.synthetic import synthetic_capture
     from sim.presets import preset
@@ -164,8 +164,7 @@ def _gap_over_release() -> bytes:
     model, params = preset("gmh")
     markers, truth = synthetic_capture(model, params, noise_mm=NOISE_MM, rate=240.0)
     points = np.array(markers.points)
-    gap = (markers.t > truth.t_impact - 0.07) & (markers.t < truth.t_impact - 0.02)
-    points[gap, markers.labels.index("ClubHead")] = np.nan
+    points[when(markers.t, truth), markers.labels.index(label)] = np.nan
     return MarkerData(markers.labels, markers.rate, points).to_c3d()
 
 
@@ -185,8 +184,21 @@ def test_bad_capture_files_are_one_line_422s_that_store_nothing(coach):
     assert "motive lacks LShoulderTop" in msg and "the file has LWRA, LWRB" in msg
     msg = refused(api, token, golfer_id, renamed_capture())
     assert "no built-in mapping fits" in msg and "Guy:LWRA_x" in msg
-    msg = refused(api, token, golfer_id, _gap_over_release())
+    # 50 ms without the club head over the release.
+    over_release = _unseen(
+        "ClubHead", lambda t, w: (t > w.t_impact - 0.07) & (t < w.t_impact - 0.02)
+    )
+    msg = refused(api, token, golfer_id, over_release)
     assert msg.startswith("marker ClubHead, frames ") and "spans the release" in msg
+    # The lead wrist's radial marker lost in every third frame of the downswing.
+    every_third = _unseen(
+        "LWRA", lambda t, w: (t >= w.t_top) & (t < w.t_impact) & (np.arange(len(t)) % 3 == 0)
+    )
+    msg = refused(api, token, golfer_id, every_third)
+    assert msg.startswith("marker LWRA/LWRB, frames ") and "more than the 20%" in msg
+    # No usable club head at all.
+    msg = refused(api, token, golfer_id, _unseen("ClubHead", lambda t, w: t >= 0))
+    assert "the club is not seen in any frame" in msg
     # The form's own fields.
     assert "no mapping 'lab'" in refused(api, token, golfer_id, c3d, mapping="lab")
     assert refused(api, token, golfer_id, c3d, up_axis="w")
@@ -335,6 +347,9 @@ def test_another_coachs_captures_and_mappings_are_404(coach):
         assert r.status_code == 404, (method, path, r.text)
     assert api.rows() == before
     assert [m for m in api.request("GET", "/mappings", other).json() if not m["built_in"]] == []
+    # Deleting the swing takes its capture with it.
+    assert api.request("DELETE", f"/swings/{swing['id']}", token).status_code == 204
+    assert api.rows()["SwingCapture"] == before["SwingCapture"] - 1
     # His uploads cannot name the first coach's mapping either.
     golfer2 = api.golfer(other)["id"]
     assert "no mapping" in refused(
