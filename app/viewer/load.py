@@ -13,21 +13,32 @@ from collections.abc import Callable
 from sqlmodel import Session
 
 from app.core.config import Settings
-from app.crud import SwingBundle, swing_bundle
+from app.crud import SwingBundle, capture_of, stored_capture, swing_bundle
 from app.db import get_engine
-from app.models import Golfer, Swing
+from app.models import Golfer, Swing, SwingCapture
 from app.viewer.grants import Grant
-from app.viewer.scene import SwingScene, build_scene
+from app.viewer.scene import Motion, SwingScene, build_scene, motion_from_capture
 
 
 class NotGranted(LookupError):
     """The grant names a swing that is gone or no longer this coach's."""
 
 
-def scene_for(bundle: SwingBundle, golfer: Golfer) -> SwingScene:
+def captured_motion(row: SwingCapture, phi: float) -> Motion:
+    """The whole capture behind a swing, on the swing's clock (0 at its segmented top)."""
+    capture = stored_capture(row)
+    return motion_from_capture(
+        "captured", capture.t - capture.segmentation.t_top, capture.in_plane(), phi
+    )
+
+
+def scene_for(
+    bundle: SwingBundle, golfer: Golfer, capture: SwingCapture | None = None
+) -> SwingScene:
     s = bundle.swing
     title = f"{golfer.name} — {s.recorded_on:%d %b %Y}" + (f", {s.label}" if s.label else "")
-    return build_scene(title, bundle.phi, bundle.recording, bundle.fit, bundle.optimize)
+    captured = None if capture is None else captured_motion(capture, bundle.phi)
+    return build_scene(title, bundle.phi, bundle.recording, bundle.fit, bundle.optimize, captured)
 
 
 def granted_swing(session: Session, grant: Grant) -> Swing:
@@ -47,7 +58,7 @@ def scene_loader(settings: Settings) -> Callable[[Grant], SwingScene]:
             golfer = session.get(Golfer, swing.golfer_id)
             if golfer is None:  # deleted since: the swing went with him
                 raise NotGranted(f"swing {grant.swing_id} is gone")
-            return scene_for(swing_bundle(session, swing), golfer)
+            return scene_for(swing_bundle(session, swing), golfer, capture_of(session, swing))
 
     return load
 

@@ -50,6 +50,42 @@ class Motion:
         return int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))
 
 
+def motion_from_capture(
+    label: str, t: np.ndarray, in_plane: Mapping[str, np.ndarray], phi: float
+) -> Motion:
+    """The captured swing itself, every frame of the whole capture: its hub, lead shoulder,
+    wrist and club head in the swing plane ((frames, 2) m from n0, NaN where not seen, as
+    :meth:`sim.capture.Capture.in_plane` gives them), ``t`` (s) from the top.  The club is
+    drawn straight, its shaft joint half-way from the wrist to the head; gaps are bridged for
+    display (the fit never sees the bridge); speeds are finite differences.  A capture has
+    no torques."""
+    from sim.capture.segment import bridge
+
+    n = len(t)
+    if n < 2:
+        raise SceneDataError(f"{label} needs at least two frames")
+    zeros = np.zeros((n, 2))
+    hub = bridge(in_plane["hub"]) if "hub" in in_plane else zeros
+    wrist, head = bridge(in_plane["wrist"]), bridge(in_plane["club"])
+    shoulder = bridge(in_plane["lead_shoulder"]) if "lead_shoulder" in in_plane else hub
+    planar = [hub, shoulder, wrist, 0.5 * (wrist + head), head]
+    points = np.stack([plane_to_lab(p[:, 0], p[:, 1], phi) for p in planar], axis=1)
+
+    def speed(p: np.ndarray) -> np.ndarray:
+        return np.asarray(np.linalg.norm(np.gradient(p, t, axis=0), axis=1))
+
+    return Motion(
+        label=label,
+        t=np.asarray(t, dtype=float),
+        points=points,
+        head_speed=speed(points[:, 4]),
+        wrist_speed=speed(points[:, 2]),
+        torques={},
+        impact_time=None,
+        impact_speed=None,
+    )
+
+
 class SceneDataError(ValueError):
     """A stored History is not the shape docs/sim-api.md promises."""
 
@@ -127,6 +163,11 @@ class SwingScene:
     def t_end(self) -> float:
         return max(float(m.t[-1]) for m in self.motions)
 
+    @property
+    def t_start(self) -> float:
+        """0 (the top), or earlier when a whole capture is shown from its first frame."""
+        return min(0.0, *(float(m.t[0]) for m in self.motions))
+
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
         """Lab bounding box (lo, hi) of every point shown."""
         pts = [m.points.reshape(-1, 3) for m in self.motions] + list(self.recorded.values())
@@ -140,11 +181,14 @@ def build_scene(
     recording: Mapping[str, np.ndarray] | None,
     fit: Mapping[str, Any] | None,
     optimize: Mapping[str, Any] | None,
+    captured: Motion | None = None,
 ) -> SwingScene:
     """A scene from a recording's arrays and the latest fit and optimize result dicts.
 
     ``recording`` maps ``t``, ``wrist``, ``club`` (and optionally ``shoulder``) to arrays
-    ((n,) and (n, 2)), the shape :mod:`app.arrays` stores a swing's samples in.
+    ((n,) and (n, 2)), the shape :mod:`app.arrays` stores a swing's samples in; ``captured``
+    the whole capture a C3D or TRC swing came from (:func:`motion_from_capture`), shown after
+    the fitted and near-optimal swings.
     """
     motions: list[Motion] = []
     if fit and fit.get("history"):
@@ -163,7 +207,10 @@ def build_scene(
     for name in ("wrist", "club", "shoulder"):
         if recording is not None and recording.get(name) is not None:
             yz = np.asarray(recording[name], dtype=float)
+            yz = yz[np.isfinite(yz).all(axis=1)]  # a marker not seen in a sample is not drawn
             recorded[name] = plane_to_lab(yz[:, 0], yz[:, 1], phi)
+    if captured is not None:
+        motions.append(captured)
     if not motions:
         raise SceneDataError("this swing has no fitted or near-optimal motion yet: run a fit first")
     return SwingScene(title=title, phi=phi, motions=motions, recorded=recorded)

@@ -22,6 +22,8 @@ PALETTES: dict[str, tuple[tuple[int, int, int], ...]] = {
     "fitted": ((230, 120, 20), (30, 80, 230), (20, 170, 60), (200, 20, 200)),
     # Dark tones: far from the fitted swing's, the pale plane and the bright speed trace.
     "near-optimal": ((120, 60, 0), (0, 0, 120), (0, 100, 0), (110, 0, 110)),
+    # The whole capture behind a C3D or TRC swing: teals, the data rather than a model.
+    "captured": ((0, 160, 160), (0, 130, 130), (0, 100, 100), (0, 70, 70)),
 }
 HEAD_COLOUR = (220, 20, 20)
 RECORDED_COLOUR = (10, 10, 10)
@@ -146,7 +148,7 @@ class _TimePlot:
         motion: Motion,
         title: str,
         channels: list[tuple[str, np.ndarray, str]],
-        t_end: float,
+        span: tuple[float, float],
     ) -> None:
         self.t = motion.t
         self.values = [v for _, v, _ in channels]
@@ -162,7 +164,7 @@ class _TimePlot:
             series=tuple(series),
             title=title,
             scales={
-                "x": {"time": False, "auto": False, "range": (0.0, t_end)},
+                "x": {"time": False, "auto": False, "range": span},
                 "y": {"auto": False, "range": (self.lo, self.hi)},
             },
             aspect=1.6,
@@ -230,7 +232,11 @@ class SwingView:
             self.buttons = gui.add_button_group("Playback", ("Play", "Pause"))
             self.buttons.on_click(self._on_button)
             self.time = gui.add_slider(
-                "Time (s)", min=0.0, max=round(self.scene.t_end, 3), step=0.001, initial_value=0.0
+                "Time (s)",
+                min=round(self.scene.t_start, 3),
+                max=round(self.scene.t_end, 3),
+                step=0.001,
+                initial_value=0.0,
             )
             self.time.on_update(lambda _: self.show(self.time.value))
             self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=DEFAULT_SPEED)
@@ -255,27 +261,28 @@ class SwingView:
             self.show_recorded.on_update(lambda _: self._apply_layout())
             self.show_plane = gui.add_checkbox("Swing plane", initial_value=True)
             self.show_plane.on_update(lambda _: self._apply_layout())
-        t_end = self.scene.t_end
+        span = (self.scene.t_start, self.scene.t_end)
         self.plots: list[_TimePlot] = []
         for m in self.scene.motions:
             with gui.add_folder(
-                text.plain(f"{m.label}: torques and speeds"),
+                text.plain(f"{m.label}: {'torques and ' if m.torques else ''}speeds"),
                 expand_by_default=m is self.scene.motions[0],
             ):
-                torques = [
-                    ("shoulder τ_s (N m)", m.torques["tau_s"], "#e0781e"),
-                    ("arm τ_a (N m)", m.torques["tau_a"], "#1e50e6"),
-                    ("wrist τ_w (N m)", m.torques["tau_w"], "#14aa3c"),
-                ]
-                self.plots.append(
-                    _TimePlot(self.client, m, text.plain(f"{m.label} torques"), torques, t_end)
-                )
+                if m.torques:  # a capture has none
+                    torques = [
+                        ("shoulder τ_s (N m)", m.torques["tau_s"], "#e0781e"),
+                        ("arm τ_a (N m)", m.torques["tau_a"], "#1e50e6"),
+                        ("wrist τ_w (N m)", m.torques["tau_w"], "#14aa3c"),
+                    ]
+                    self.plots.append(
+                        _TimePlot(self.client, m, text.plain(f"{m.label} torques"), torques, span)
+                    )
                 speeds = [
                     ("club head (m/s)", m.head_speed, "#d01414"),
                     ("wrist (m/s)", m.wrist_speed, "#555555"),
                 ]
                 self.plots.append(
-                    _TimePlot(self.client, m, text.plain(f"{m.label} speeds"), speeds, t_end)
+                    _TimePlot(self.client, m, text.plain(f"{m.label} speeds"), speeds, span)
                 )
 
     def _on_button(self, event: viser.GuiEvent) -> None:
@@ -416,7 +423,7 @@ class SwingView:
         t = self.time.value + dt * SPEEDS[self.speed.value]
         if t > self.scene.t_end:
             if self.loop.value:
-                t = 0.0
+                t = self.scene.t_start
             else:
                 t, self.playing = self.scene.t_end, False
         # Runs the slider's callback, which shows the frame.  (viser 1.1.1's slider props declare

@@ -405,3 +405,25 @@ def test_damaged_captures_are_stored_whole_or_refused(target, data):
     if source in ("c3d", "trc"):
         cap = api.request("GET", f"/swings/{r.json()['id']}/capture", token)
         assert cap.status_code == 200 and cap.json()["n_frames"] > 0
+
+
+# -- the 3-D viewer -------------------------------------------------------------------------------
+def test_the_viewer_loader_shows_the_whole_capture(coach):
+    from app.viewer.grants import Grant
+    from app.viewer.load import scene_loader
+
+    api, token, golfer_id = coach
+    data, _ = capture("c3d-240-z")
+    swing = upload(api, token, golfer_id, data).json()
+    cap = api.request("GET", f"/swings/{swing['id']}/capture", token).json()
+    me = api.request("GET", "/coaches/me", token).json()
+    scene = scene_loader(api.settings)(Grant(me["id"], swing["id"], expires=2.0**40))
+    # Not fitted yet: the capture alone, every frame, on the swing's clock (0 at the top).
+    (motion,) = scene.motions
+    assert motion.label == "captured" and len(motion.t) == cap["n_frames"]
+    assert motion.t[0] == pytest.approx(-cap["segmentation"]["t_top"]) == scene.t_start
+    assert np.isfinite(motion.points).all() and not motion.torques  # gaps bridged for display
+    # The head's speed (finite differences of 3 mm noise at 240 Hz) peaks near impact.
+    peak = motion.t[int(np.argmax(motion.head_speed))]
+    impact = cap["segmentation"]["t_impact"] - cap["segmentation"]["t_top"]
+    assert abs(peak - impact) < 0.02
