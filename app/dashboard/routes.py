@@ -8,6 +8,7 @@ Its ids have the API's bounds, and a missing or invalid one gets a 404 or 422 pa
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Coroutine
 from pathlib import Path
 from typing import Any
@@ -270,10 +271,10 @@ def segmentation(
 
 
 def _seconds(text: str) -> float:
-    value = float(text.strip()) if text.strip().replace(".", "", 1).isdigit() else None
-    if value is None:
+    """A form's time in s, written in ASCII digits (as every number the service reads)."""
+    if not re.fullmatch(r"[0-9]+(\.[0-9]*)?|\.[0-9]+", text.strip()):
         raise ValueError(f"{text[:20]!r} is not a time in seconds (like 1.234)")
-    return value
+    return float(text)
 
 
 @router.post("/swings/{swing_id}/jobs")
