@@ -427,3 +427,27 @@ def test_the_viewer_loader_shows_the_whole_capture(coach):
     peak = motion.t[int(np.argmax(motion.head_speed))]
     impact = cap["segmentation"]["t_impact"] - cap["segmentation"]["t_top"]
     assert abs(peak - impact) < 0.02
+
+
+# -- the dashboard --------------------------------------------------------------------------------
+def test_the_dashboard_form_is_the_coachs_own(coach):
+    from tests.service.test_inputs import OWN, login
+
+    api, token, golfer_id = coach
+    swing = upload(api, token, golfer_id, capture("c3d-240-z")[0]).json()
+    path = f"/dashboard/swings/{swing['id']}/segmentation"
+    form = {"top_s": "1.2", "impact_s": "1.4"}
+    login(api, api.coach("other"))
+    before = api.rows()
+    r = api.client.post(path, data=form, headers=OWN, follow_redirects=False)
+    assert r.status_code == 404 and 'id="problem"' in r.text
+    assert api.request("GET", f"/swings/{swing['id']}/capture", token).json()["overridden"] is False
+    login(api, token)
+    for bad in ("١.٢", "1e0", "-1", ""):
+        r = api.client.post(path, data={**form, "top_s": bad}, headers=OWN, follow_redirects=False)
+        assert r.status_code == 422 and "not a time in seconds" in r.text, bad
+    r = api.client.post(path, data=form, headers=OWN, follow_redirects=False)
+    assert r.status_code == 303
+    cap = api.request("GET", f"/swings/{swing['id']}/capture", token).json()
+    assert cap["overridden"] and cap["segmentation"]["t_top"] == 1.2
+    assert api.rows() == before
