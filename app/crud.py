@@ -364,6 +364,19 @@ def list_results(
     return list(session.exec(q.order_by(col(Result.id).desc())).all())
 
 
+def store_with_result(session: Session, job_id: int, key: str, value: Any) -> None:
+    """Add ``value`` under ``key`` to the data of job ``job_id``'s result (something computed
+    from it later, such as its speed landscape), arrays packed as :func:`app.arrays.pack`."""
+    result = session.exec(select(Result).where(Result.job_id == job_id)).first()
+    if result is None:
+        return  # deleted meanwhile: nothing to add to
+    tree = arrays.unpack(result.summary, result.arrays)
+    tree[key] = value
+    result.summary, result.arrays = arrays.pack(tree)
+    session.add(result)
+    session.commit()
+
+
 def histories(session: Session, golfer_ids: Iterable[int]) -> dict[int, list[SessionPoint]]:
     """Each golfer's fitted sessions, oldest first: one point per swing with a succeeded fit
     (its latest), with the swing's latest near-optimal search beside it.  One query for any
@@ -446,6 +459,7 @@ class SwingBundle:
     fit: dict[str, Any] | None = None
     fit_job_id: int | None = None
     optimize: dict[str, Any] | None = None
+    optimize_job_id: int | None = None
     jobs: Sequence[Job] = field(default_factory=list)
 
     @property
@@ -468,5 +482,6 @@ def swing_bundle(session: Session, swing: Swing) -> SwingBundle:
     opt = latest_result(session, row_id(swing), "optimize")
     if opt is not None:
         bundle.optimize = arrays.unpack(opt.summary, opt.arrays)
+        bundle.optimize_job_id = opt.job_id
     bundle.jobs = swing_jobs(session, swing, newest_first=True)
     return bundle
