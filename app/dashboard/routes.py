@@ -26,6 +26,7 @@ from app.api.errors import owned, plain_errors
 from app.api.uploads import parse_upload, store_upload
 from app.dashboard import views
 from app.dashboard.auth import JsonCoach, PageCoach, clear_session, set_session
+from app.dashboard.coaching_views import coaching_context
 from app.models import TERMINAL, Coach, Golfer, Job, Swing
 from app.schemas import FitJob, JobPublic, OptimizeJob
 from app.viewer import grants
@@ -208,6 +209,7 @@ def _swing_page(
         active=[j for j in bundle.jobs if j.status not in TERMINAL],
         error=error,
         loose_fraction=views.LOOSE_FRACTION,
+        coaching=coaching_context(session, bundle),
     )
 
 

@@ -49,13 +49,15 @@ def store_result(settings: Any, swing_id: int, kind: str, out: dict[str, Any]) -
 def gmh_results(near_optimal: dict[str, float]) -> tuple[dict[str, Any], dict[str, Any]]:
     """G. M. Hunt's fitted vector (the paper's Table 4) and his swing with the timing
     ``near_optimal``, as sim's fit and near-optimal results would hold them (model, parameters,
-    impact speed, 5 ms history)."""
+    impact speed, 5 ms history; no residual or uncertainties, since nothing was fitted)."""
     from sim.presets import preset
     from sim.simulate import simulate
 
     model, params = preset("gmh")
     fit = simulate(model, params, sample=0.005).to_dict()
     opt = simulate(model, {**params, **near_optimal}, sample=0.005).to_dict()
+    # What a fit adds to its swing: here the vector is given, not fitted to a recording.
+    fit.update(rms_residual_mm=None, uncertainties={}, poorly_identified=[])
     opt["free"] = sorted(near_optimal)
     opt["gain_percent"] = 100.0 * (opt["impact_speed"] / fit["impact_speed"] - 1.0)
     return fit, opt

@@ -195,5 +195,11 @@
     }
   }
 
-  document.querySelectorAll("svg.chart-plot[data-hover]").forEach(setup);
+  function setupAll(root) {
+    root.querySelectorAll("svg.chart-plot[data-hover]").forEach(setup);
+  }
+
+  setupAll(document);
+  // Charts swapped in later (the what-if's, static/whatif.js) are set up by their page script.
+  window.downswingCharts = { setup: setupAll };
 })();
