@@ -194,8 +194,12 @@ def landscape(session: Session, bundle: crud.SwingBundle) -> dict[str, Any] | st
     from sim.landscape import speed_landscape
 
     try:
+        bound = (bundle.optimize.get("shoulder_constraint") or {}).get("bound")  # θ_s*, rad
         found: dict[str, Any] | str = speed_landscape(
-            bundle.fit["model"], bundle.fit["parameters"], bundle.optimize["parameters"]
+            bundle.fit["model"],
+            bundle.fit["parameters"],
+            bundle.optimize["parameters"],
+            shoulder_bound=bound if isinstance(bound, (int, float)) else None,
         ).to_dict()
     except ParameterError as exc:
         found = str(exc)
