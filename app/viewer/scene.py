@@ -108,6 +108,16 @@ def motion_from_history(
 
 
 @dataclass(frozen=True)
+class WhatIfSource:
+    """What a what-if re-simulates: the fit's model and full parameter set, and the
+    near-optimal swing's (its timing is one of the what-if's presets)."""
+
+    model: str
+    parameters: dict[str, float]
+    optimal: dict[str, float] | None = None
+
+
+@dataclass(frozen=True)
 class SwingScene:
     """Everything one swing's viewer page shows."""
 
@@ -116,6 +126,7 @@ class SwingScene:
     motions: list[Motion]
     # Recorded marker positions in the lab, by marker name ("wrist", "club", "shoulder").
     recorded: dict[str, np.ndarray] = field(default_factory=dict)
+    whatif: WhatIfSource | None = None
 
     @property
     def ground_z(self) -> float:
@@ -166,4 +177,10 @@ def build_scene(
             recorded[name] = plane_to_lab(yz[:, 0], yz[:, 1], phi)
     if not motions:
         raise SceneDataError("this swing has no fitted or near-optimal motion yet: run a fit first")
-    return SwingScene(title=title, phi=phi, motions=motions, recorded=recorded)
+    whatif = None
+    if fit and isinstance(fit.get("model"), str) and isinstance(fit.get("parameters"), dict):
+        optimal = (optimize or {}).get("parameters")
+        whatif = WhatIfSource(
+            fit["model"], dict(fit["parameters"]), dict(optimal) if optimal else None
+        )
+    return SwingScene(title=title, phi=phi, motions=motions, recorded=recorded, whatif=whatif)

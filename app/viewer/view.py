@@ -15,6 +15,7 @@ import viser
 
 from app.viewer import text
 from app.viewer.scene import SEGMENTS, Motion, SwingScene
+from app.viewer.whatif import WhatIfPanel
 
 # Segment colours (RGB) of the fitted swing and the near-optimal one: shoulders, arms, grip,
 # lower shaft.  Lines are drawn unlit, so these exact colours reach the screen (tests count them).
@@ -22,6 +23,8 @@ PALETTES: dict[str, tuple[tuple[int, int, int], ...]] = {
     "fitted": ((230, 120, 20), (30, 80, 230), (20, 170, 60), (200, 20, 200)),
     # Dark tones: far from the fitted swing's, the pale plane and the bright speed trace.
     "near-optimal": ((120, 60, 0), (0, 0, 120), (0, 100, 0), (110, 0, 110)),
+    # Pale tones: the what-if (app.viewer.whatif) drawn over both.
+    "what-if": ((250, 190, 130), (140, 175, 250), (140, 225, 160), (240, 160, 240)),
 }
 HEAD_COLOUR = (220, 20, 20)
 RECORDED_COLOUR = (10, 10, 10)
@@ -98,6 +101,12 @@ class _MotionNodes:
         )
         self.plane = _add_plane(client, f"{root}/plane", scene)
         self.index = 0
+
+    def remove(self) -> None:
+        """Take these nodes off the scene."""
+        for handle in (*self.lines, *self.joints, self.head, self.trace, self.label, self.plane):
+            handle.remove()
+        self.frame.remove()
 
     def show(self, t: float) -> None:
         i = self.motion.index_at(t)
@@ -255,6 +264,7 @@ class SwingView:
             self.show_recorded.on_update(lambda _: self._apply_layout())
             self.show_plane = gui.add_checkbox("Swing plane", initial_value=True)
             self.show_plane.on_update(lambda _: self._apply_layout())
+        self.whatif = WhatIfPanel(self, self.scene.whatif) if self.scene.whatif else None
         t_end = self.scene.t_end
         self.plots: list[_TimePlot] = []
         for m in self.scene.motions:
@@ -393,6 +403,8 @@ class SwingView:
             with self.client.atomic():
                 for nodes in self.nodes:
                     nodes.show(t)
+                if self.whatif is not None:
+                    self.whatif.show(t)
             now = time.monotonic()
             if force_plots or not self.playing or now - self._last_plot >= PLOT_MIN_INTERVAL:
                 self._last_plot = now

@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import imageio.v3 as iio
 import numpy as np
+import pytest
 
 from app.viewer.scene import SEGMENTS
 from app.viewer.view import PALETTES
@@ -257,3 +258,41 @@ def test_an_open_view_closes_when_its_grant_no_longer_holds(page, viewer, gmh):
     page.get_by_text("This viewer link is not valid").wait_for(timeout=20_000)
     assert page.get_by_text("Soon deleted").count() == 0
     assert view not in viewer.views()
+
+
+def test_what_if_re_simulates_and_moves_the_club_head(page, viewer, gmh, artifacts):
+    from sim.simulate import simulate
+
+    view = open_view(page, viewer)
+    assert view.whatif is not None and view.whatif.nodes is None  # nothing drawn until moved
+    view.time.value = 0.2  # late in the downswing, where a later release shows
+    # Open the folder and type a release time into its t_w slider's number box, as a coach would.
+    page.get_by_text("What-if", exact=True).click()
+    field = page.get_by_text("t_w (s)", exact=True)
+    field.wait_for(timeout=20_000)
+    box = (
+        page.locator(".mantine-Flex-root, div")
+        .filter(has=field)
+        .locator("input.mantine-NumberInput-input")
+        .last
+    )
+    box.fill("0.12")
+    box.press("Enter")
+    wait_for(
+        lambda: view.whatif.nodes is not None and abs(view.whatif.value("t_w") - 0.12) < 1e-9,
+        what="the what-if to re-simulate with t_w = 0.12 s",
+    )
+    best, _, _ = gmh
+    expected = simulate(best["model"], {**best["parameters"], "t_w": 0.12})
+    # The same simulation as sim's: its speed to rounding.
+    assert view.whatif.impact_speed == pytest.approx(expected.impact_speed, abs=1e-9)
+    fitted_head = view.head_position()
+    moved = view.whatif.head_position()
+    assert np.linalg.norm(moved - fitted_head) > 0.05, "the what-if's club head did not move"
+    render_until(
+        view,
+        lambda img: colour_pixels(img, PALETTES["what-if"][1]) > 30,
+        "the what-if swing's arms to be drawn",
+    )
+    page.get_by_text("m/s at impact (").first.wait_for(timeout=20_000)
+    page.screenshot(path=str(artifacts / "viewer-whatif.png"))
