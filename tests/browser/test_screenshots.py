@@ -103,7 +103,7 @@ def test_dashboard_screenshots(logged_in, service, five_sessions, shots, width):
         what="the what-if to answer",
     )
     save(page.screenshot(full_page=True), shots / f"swing-{width}.png")
-    landscape = page.locator("section#landscape")
+    landscape = page.locator("section#speed-landscape")
     landscape.scroll_into_view_if_needed()
     save(landscape.screenshot(), shots / f"landscape-{width}.png")
 
