@@ -106,7 +106,9 @@ def _fit(session: Session, swing: Swing) -> tuple[int, dict[str, Any]]:
     return result.job_id, result.summary
 
 
-def sliders(model: str, fitted: dict[str, float], optimal: dict[str, float] | None) -> list[Any]:
+def sliders(
+    model: str, fitted: dict[str, float], optimal: dict[str, float] | None
+) -> list[SliderPublic]:
     """The what-if sliders of ``model`` with the fitted and near-optimal values on each."""
     from sim.whatif import sliders as sim_sliders
 

@@ -82,12 +82,10 @@ def coaching_context(session: Session, bundle: crud.SwingBundle) -> dict[str, An
     fit, opt = bundle.fit, bundle.optimize
     if not fit or "parameters" not in fit:
         return out
-    out["sliders"] = [
-        _slider_row(s)
-        for s in coaching.sliders(
-            fit["model"], fit["parameters"], opt["parameters"] if opt else None
-        )
-    ]
+    sliders = coaching.sliders(fit["model"], fit["parameters"], opt["parameters"] if opt else None)
+    # The timing the near-optimal search moved first: what the coach is most likely to try.
+    sliders.sort(key=lambda s: s.near_optimal is None or s.near_optimal == s.fitted)
+    out["sliders"] = [_slider_row(s) for s in sliders]
     out["charts"] = whatif_charts(fit.get("history"), fit.get("history"))
     out["cues"] = coaching.cues(bundle)
     found = coaching.landscape(session, bundle)

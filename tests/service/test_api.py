@@ -42,7 +42,7 @@ OPERATIONS = {
     "read_golfer", "update_golfer", "delete_golfer", "list_golfer_results",
     "read_golfer_history", "upload_swing", "upload_swing_json", "list_swings", "read_swing",
     "delete_swing", "list_swing_results", "create_job", "list_swing_jobs", "list_jobs",
-    "read_job", "cancel_job", "read_job_result",
+    "read_job", "cancel_job", "read_job_result", "what_if", "what_if_sliders",
 }  # fmt: skip
 
 
