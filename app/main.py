@@ -66,8 +66,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     # The dashboard lives outside /api/v1.
     from app.dashboard import router as dashboard_router
+    from app.dashboard.coaching import router as coaching_router
 
     app.include_router(dashboard_router)
+    app.include_router(coaching_router)
 
     @app.get("/", include_in_schema=False)
     def _root() -> RedirectResponse:

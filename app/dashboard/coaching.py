@@ -29,8 +29,7 @@ from app.dashboard.routes import PageRoute
 from app.models import Coach, Golfer, Swing
 from app.report import ReportData, body_rows, render_html
 
-#: Included in the dashboard's router (its /dashboard prefix and page errors).
-router = APIRouter(route_class=PageRoute)
+router = APIRouter(prefix="/dashboard", include_in_schema=False, route_class=PageRoute)
 
 
 # -- the what-if for the page script -------------------------------------------------------

@@ -264,7 +264,17 @@ class SwingView:
             self.show_recorded.on_update(lambda _: self._apply_layout())
             self.show_plane = gui.add_checkbox("Swing plane", initial_value=True)
             self.show_plane.on_update(lambda _: self._apply_layout())
-        self.whatif = WhatIfPanel(self, self.scene.whatif) if self.scene.whatif else None
+        self.whatif = None
+        if self.scene.whatif is not None:
+            # Drawn after the scene's own motions, over them.
+            index = len(self.scene.motions)
+            self.whatif = WhatIfPanel(
+                self.client,
+                self.scene,
+                self.scene.whatif,
+                draw=lambda m: _MotionNodes(self.client, self.scene, index, m),
+                now=lambda: float(self.time.value),
+            )
         t_end = self.scene.t_end
         self.plots: list[_TimePlot] = []
         for m in self.scene.motions:

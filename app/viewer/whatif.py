@@ -10,18 +10,28 @@ on a log10 slider, as the search moves them.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, cast
+from collections.abc import Callable
+from typing import Any, Protocol, cast
+
+import numpy as np
+import viser
 
 from app.viewer import text
-from app.viewer.scene import SceneDataError, WhatIfSource, motion_from_history
-
-if TYPE_CHECKING:
-    import numpy as np
-
-    from app.viewer.view import SwingView, _MotionNodes
+from app.viewer.scene import Motion, SceneDataError, SwingScene, WhatIfSource, motion_from_history
 
 #: Slider steps: about this many across each range.
 STEPS = 500
+
+
+class Nodes(Protocol):
+    """The scene nodes of one drawn motion (:class:`app.viewer.view._MotionNodes`)."""
+
+    plane: Any
+    head: Any
+
+    def show(self, t: float) -> None: ...
+
+    def remove(self) -> None: ...
 
 
 def _step(lower: float, upper: float) -> float:
@@ -31,17 +41,28 @@ def _step(lower: float, upper: float) -> float:
 class WhatIfPanel:
     """The What-if folder of one view, and the re-simulated swing's scene nodes."""
 
-    def __init__(self, view: SwingView, source: WhatIfSource) -> None:
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        scene: SwingScene,
+        source: WhatIfSource,
+        draw: Callable[[Motion], Nodes],
+        now: Callable[[], float],
+    ) -> None:
+        """``draw``: puts a motion's nodes on the scene; ``now``: the playback time (s)."""
         from sim.whatif import sliders
 
-        self.view = view
+        self.client = client
+        self.scene = scene
         self.source = source
-        self.nodes: _MotionNodes | None = None
+        self._draw_nodes = draw
+        self._now = now
+        self.nodes: Nodes | None = None
         self.impact_speed: float | None = None
         self._quiet = False
         self._log: dict[str, bool] = {}
-        gui = view.client.gui
-        fitted = view.scene.motions[0].impact_speed
+        gui = client.gui
+        fitted = scene.motions[0].impact_speed
         with gui.add_folder("What-if", expand_by_default=False):
             self.readout = gui.add_markdown(
                 "Move the timing: the golfer's strengths, body and club stay the fit's."
@@ -113,7 +134,7 @@ class WhatIfPanel:
         except ParameterError as exc:
             self.readout.content = f"**What-if refused**: {text.markdown(str(exc))}"
             return
-        fitted = self.view.scene.motions[0].impact_speed
+        fitted = self.scene.motions[0].impact_speed
         if not out.reached_ball or out.impact_speed is None:
             self.impact_speed = None
             self.readout.content = f"**What-if**: {text.markdown(out.message)}"
@@ -126,26 +147,22 @@ class WhatIfPanel:
             # A swing that reaches the ball has no missing sample: its history is all floats.
             history = cast("dict[str, list[float]]", out.history)
             motion = motion_from_history(
-                "what-if", history, self.view.scene.phi, out.impact_time, out.impact_speed
+                "what-if", history, self.scene.phi, out.impact_time, out.impact_speed
             )
         except SceneDataError as exc:
             self.readout.content = f"**What-if**: {text.markdown(str(exc))}"
             return
         self._draw(motion)
 
-    def _draw(self, motion: Any) -> None:
-        from app.viewer.view import _MotionNodes
-
-        client = self.view.client
-        with client.atomic():
+    def _draw(self, motion: Motion | None) -> None:
+        with self.client.atomic():
             if self.nodes is not None:
                 self.nodes.remove()
                 self.nodes = None
             if motion is not None:
-                index = len(self.view.scene.motions)
-                self.nodes = _MotionNodes(client, self.view.scene, index, motion)
+                self.nodes = self._draw_nodes(motion)
                 self.nodes.plane.visible = False  # the fitted swing's plane is the same plane
-                self.nodes.show(float(self.view.time.value))
+                self.nodes.show(self._now())
 
     def show(self, t: float) -> None:
         if self.nodes is not None:
@@ -153,6 +170,4 @@ class WhatIfPanel:
 
     def head_position(self) -> np.ndarray | None:
         """Where the what-if's club head is drawn now (lab), if one is drawn."""
-        import numpy as np
-
         return None if self.nodes is None else np.array(self.nodes.head.position, dtype=float)
