@@ -19,7 +19,7 @@ from pydantic import ValidationError
 from sqlmodel import Session
 from starlette.concurrency import run_in_threadpool
 
-from app import coaching, crud
+from app import arrays, coaching, crud
 from app.api.bodies import THREAD_BYTES, is_json, parse_json
 from app.api.deps import Id, SessionDep
 from app.api.errors import from_pydantic, invalid, owned, plain_errors
@@ -52,8 +52,10 @@ def _what_if_answer(session: Session, coach: Coach, swing_id: int, body: Any) ->
         return JSONResponse({"detail": plain_errors(errors)}, status_code=422)
     except (HTTPException, crud.Conflict) as exc:
         return _json_error(exc)
-    fit_h = crud.swing_bundle(session, swing).fit or {}
-    charts = whatif_charts(fit_h.get("history"), answer.history)
+    # The fit's own history, drawn dashed under the what-if's (its arrays only, not the bundle).
+    fit = crud.latest_result(session, answer.swing_id, "fit", job_id=answer.fit_job_id)
+    fit_history = arrays.unpack(fit.summary, fit.arrays).get("history") if fit else None
+    charts = whatif_charts(fit_history, answer.history)
     return JSONResponse(
         {
             "what_if": answer.model_dump(mode="json"),

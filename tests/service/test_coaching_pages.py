@@ -85,7 +85,7 @@ def test_another_coach_sees_none_of_it(swing):
 
 
 def test_reports_of_a_swing_and_of_a_session(swing):
-    api, _, golfer, s, _ = swing
+    api, token, golfer, s, _ = swing
     html = api.client.get(f"/dashboard/swings/{s['id']}/report")
     assert html.status_code == 200 and "What to work on" in html.text
     pdf = api.client.get(f"/dashboard/swings/{s['id']}/report.pdf")
@@ -93,6 +93,11 @@ def test_reports_of_a_swing_and_of_a_session(swing):
     assert pdf.headers["content-type"] == "application/pdf"
     day = api.client.get(f"/dashboard/golfers/{golfer['id']}/report?date=2024-05-20")
     assert day.status_code == 200 and day.text.count('<main class="sheet"') == 1
+    # A second swing that day: one sheet each, in upload order.
+    api.upload_csv(token, golfer["id"], swing_csv(seed=1), date="2024-05-20", label="second")
+    day = api.client.get(f"/dashboard/golfers/{golfer['id']}/report?date=2024-05-20")
+    assert day.text.count('<main class="sheet"') == 2
+    assert day.text.index("swing 1") < day.text.index("swing 2")
     assert (
         api.client.get(f"/dashboard/golfers/{golfer['id']}/report?date=2024-05-21").status_code
         == 404

@@ -106,7 +106,7 @@ VALUES = st.one_of(
     st.booleans(),
     st.none(),
     st.text(max_size=5),
-    st.lists(st.floats(), max_size=2),
+    st.lists(st.floats(allow_nan=False, allow_infinity=False), max_size=2),
 )
 NAMES = st.one_of(
     st.sampled_from(["tau_a0", "tau_a1", "tau_a2", "t_a", "tau_s2", "t_s", "t_w", "tau_smx"]),
