@@ -91,6 +91,8 @@ def test_reports_of_a_swing_and_of_a_session(swing):
     pdf = api.client.get(f"/dashboard/swings/{s['id']}/report.pdf")
     assert pdf.status_code == 200 and pdf.content.startswith(b"%PDF")
     assert pdf.headers["content-type"] == "application/pdf"
+    page = api.client.get(f"/dashboard/golfers/{golfer['id']}").text
+    assert f'href="/dashboard/golfers/{golfer["id"]}/report?date=2024-05-20"' in page
     day = api.client.get(f"/dashboard/golfers/{golfer['id']}/report?date=2024-05-20")
     assert day.status_code == 200 and day.text.count('<main class="sheet"') == 1
     # A second swing that day: one sheet each, in upload order.
