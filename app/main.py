@@ -12,7 +12,7 @@ from sqlalchemy.exc import OperationalError
 
 from app.api import docs
 from app.api.errors import install_handlers
-from app.api.routes import captures, coaches, golfers, health, jobs, mappings, swings
+from app.api.routes import captures, coaches, coaching, golfers, health, jobs, mappings, swings
 from app.core.celery import make_celery
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
@@ -61,13 +61,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             headers={"Retry-After": "2"},
         )
 
-    for module in (health, coaches, golfers, swings, captures, mappings, jobs, docs):
+    for module in (health, coaches, golfers, swings, coaching, captures, mappings, jobs, docs):
         app.include_router(module.router, prefix=API_PREFIX)
 
     # The dashboard lives outside /api/v1.
     from app.dashboard import router as dashboard_router
+    from app.dashboard.coaching import router as coaching_router
 
     app.include_router(dashboard_router)
+    app.include_router(coaching_router)
 
     @app.get("/", include_in_schema=False)
     def _root() -> RedirectResponse:

@@ -1,4 +1,5 @@
-"""The coach's web dashboard (server-rendered pages) at /dashboard; see :mod:`app.dashboard.routes`."""
+"""The coach's web dashboard (server-rendered pages) at /dashboard; see :mod:`app.dashboard.routes`
+and, for the what-if and the report, :mod:`app.dashboard.coaching` (its own router)."""
 
 from app.dashboard.routes import router
 

@@ -28,6 +28,7 @@ from app.api.uploads import parse_upload, store_upload
 from app.dashboard import views
 from app.dashboard.auth import JsonCoach, PageCoach, clear_session, set_session
 from app.dashboard.captures import capture_view
+from app.dashboard.coaching_views import coaching_context
 from app.models import TERMINAL, Coach, Golfer, Job, Swing
 from app.schemas import FitJob, JobPublic, OptimizeJob
 from app.viewer import grants
@@ -224,6 +225,7 @@ def _swing_page(
         error=error,
         loose_fraction=views.LOOSE_FRACTION,
         capture=None if capture is None else capture_view(capture),
+        coaching=coaching_context(session, bundle),
     )
 
 

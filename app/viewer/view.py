@@ -15,6 +15,7 @@ import viser
 
 from app.viewer import text
 from app.viewer.scene import SEGMENTS, Motion, SwingScene
+from app.viewer.whatif import WhatIfPanel
 
 # Segment colours (RGB) of the fitted swing and the near-optimal one: shoulders, arms, grip,
 # lower shaft.  Lines are drawn unlit, so these exact colours reach the screen (tests count them).
@@ -24,6 +25,8 @@ PALETTES: dict[str, tuple[tuple[int, int, int], ...]] = {
     "near-optimal": ((120, 60, 0), (0, 0, 120), (0, 100, 0), (110, 0, 110)),
     # The whole capture behind a C3D or TRC swing: teals, the data rather than a model.
     "captured": ((0, 160, 160), (0, 130, 130), (0, 100, 100), (0, 70, 70)),
+    # Pale tones: the what-if (app.viewer.whatif) drawn over both.
+    "what-if": ((250, 190, 130), (140, 175, 250), (140, 225, 160), (240, 160, 240)),
 }
 HEAD_COLOUR = (220, 20, 20)
 RECORDED_COLOUR = (10, 10, 10)
@@ -100,6 +103,12 @@ class _MotionNodes:
         )
         self.plane = _add_plane(client, f"{root}/plane", scene)
         self.index = 0
+
+    def remove(self) -> None:
+        """Take these nodes off the scene."""
+        for handle in (*self.lines, *self.joints, self.head, self.trace, self.label, self.plane):
+            handle.remove()
+        self.frame.remove()
 
     def show(self, t: float) -> None:
         i = self.motion.index_at(t)
@@ -261,6 +270,17 @@ class SwingView:
             self.show_recorded.on_update(lambda _: self._apply_layout())
             self.show_plane = gui.add_checkbox("Swing plane", initial_value=True)
             self.show_plane.on_update(lambda _: self._apply_layout())
+        self.whatif = None
+        if self.scene.whatif is not None:
+            # Drawn after the scene's own motions, over them.
+            index = len(self.scene.motions)
+            self.whatif = WhatIfPanel(
+                self.client,
+                self.scene,
+                self.scene.whatif,
+                draw=lambda m: _MotionNodes(self.client, self.scene, index, m),
+                now=lambda: float(self.time.value),
+            )
         span = (self.scene.t_start, self.scene.t_end)
         self.plots: list[_TimePlot] = []
         for m in self.scene.motions:
@@ -400,6 +420,8 @@ class SwingView:
             with self.client.atomic():
                 for nodes in self.nodes:
                     nodes.show(t)
+                if self.whatif is not None:
+                    self.whatif.show(t)
             now = time.monotonic()
             if force_plots or not self.playing or now - self._last_plot >= PLOT_MIN_INTERVAL:
                 self._last_plot = now

@@ -44,7 +44,7 @@ OPERATIONS = {
     "delete_swing", "list_swing_results", "create_job", "list_swing_jobs", "list_jobs",
     "read_job", "cancel_job", "read_job_result", "read_capture", "set_segmentation",
     "reset_segmentation", "create_mapping", "list_mappings", "read_mapping", "update_mapping",
-    "delete_mapping",
+    "delete_mapping", "what_if", "what_if_sliders",
 }  # fmt: skip
 
 
