@@ -209,15 +209,17 @@ def project(camera, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_a_link_without_a_valid_token_shows_nothing(page, viewer):
-    n = len(viewer.views())
+    # Compared as sets: a view of the previous test's tab may still be closing, which shrinks
+    # the count; what must not happen is a view of this tab's.
+    before = {v.client.client_id for v in viewer.views()}
     port = viewer.port
     page.goto(f"http://127.0.0.1:{port}/?websocket=ws://127.0.0.1:{port}/swing/not-a-token")
     page.get_by_text("This viewer link is not valid").wait_for(timeout=20_000)
-    assert len(viewer.views()) == n
+    assert {v.client.client_id for v in viewer.views()} <= before
     # The bare page (no token at all) is refused the same way.
     page.goto(f"http://127.0.0.1:{port}/")
     page.get_by_text("This viewer link is not valid").wait_for(timeout=20_000)
-    assert len(viewer.views()) == n
+    assert {v.client.client_id for v in viewer.views()} <= before
 
 
 # Markup a golfer's name or a swing's label might carry: script on the viewer's origin if it
