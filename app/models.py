@@ -34,6 +34,15 @@ def _fk(target: str) -> Any:
     )
 
 
+def _optional_fk(target: str, ondelete: str = "SET NULL") -> Any:
+    """A nullable link: SET NULL where the row outlives what it names (a swing its session),
+    CASCADE where it belongs to it (a session's jobs and results)."""
+    return Field(
+        default=None,
+        sa_column=Column(Integer, ForeignKey(target, ondelete=ondelete), nullable=True, index=True),
+    )
+
+
 class JobStatus(enum.StrEnum):
     queued = "queued"
     running = "running"
@@ -86,8 +95,72 @@ class Swing(SQLModel, table=True):
     has_shoulder: bool
     phi: float | None = None
     plane_residual_mm: float | None = None
-    # npz of t, wrist, club[, shoulder]: see app.arrays
+    # npz of t and the markers recorded (wrist, club, shoulder): see app.arrays
     samples: bytes = Field(sa_type=LargeBinary)
+    created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+    # Session identification (docs/session.md): the session the swing belongs to, its kind
+    # (sim's: torso, torso-arms, full), the known additions it carried (sim.bodies.Addition
+    # dicts) and its club as sim.clubs descriptor, resolved at upload from the coach's library
+    # (club_id) or a preset; None: not known.
+    session_id: int | None = _optional_fk("swingsession.id")
+    kind: str = Field(default="full", max_length=16)
+    additions: list[dict[str, Any]] = Field(default_factory=list, sa_type=JSON)
+    club_spec: dict[str, Any] | None = Field(default=None, sa_type=JSON)
+    club_id: int | None = _optional_fk("libraryclub.id")
+
+
+class SwingSession(SQLModel, table=True):
+    """A recording session of one golfer: the swings he recorded in one sitting, with what each
+    carried, fitted together (``session-fit`` jobs) to identify his body."""
+
+    __table_args__ = NEVER_REUSE_IDS
+
+    id: int | None = Field(default=None, primary_key=True)
+    golfer_id: int = _fk("golfer.id")
+    coach_id: int = _fk("coach.id")
+    recorded_on: dt.date
+    label: str = Field(default="", max_length=200)
+    notes: str = Field(default="", max_length=10_000)
+    # Body values the coach measured instead of the tables' (z1 m, M_h kg, I_h kg m²).
+    fixed: dict[str, float] = Field(default_factory=dict, sa_type=JSON)
+    created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+
+
+class LibraryClub(SQLModel, table=True):
+    """A club of the coach's library: its name and its :class:`sim.clubs.Club` descriptor (SI:
+    m_grip, I_grip, d_grip, z3, M_s, I_c, z4, z5, C_s, D_s, A, C_d)."""
+
+    __table_args__ = NEVER_REUSE_IDS
+
+    id: int | None = Field(default=None, primary_key=True)
+    coach_id: int = _fk("coach.id")
+    name: str = Field(max_length=40)
+    descriptor: dict[str, float] = Field(default_factory=dict, sa_type=JSON)
+    created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+    updated_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
+
+
+class BodyVersion(SQLModel, table=True):
+    """A golfer's body identified from a session (``SessionFitResult.body_version``): I_s, y1,
+    M_a, I_a, z1, z2, M_h, I_h (SI) and the strengths τ_smx, τ_amx, τ_wmx (N m) with their σ, the
+    base parameters J_s, J_a, h_a with σ, what was fixed and where from."""
+
+    __table_args__ = NEVER_REUSE_IDS
+
+    id: int | None = Field(default=None, primary_key=True)
+    golfer_id: int = _fk("golfer.id")
+    coach_id: int = _fk("coach.id")
+    session_id: int | None = _optional_fk("swingsession.id")
+    job_id: int | None = _optional_fk("job.id")
+    values: dict[str, float] = Field(default_factory=dict, sa_type=JSON)
+    sigma: dict[str, float | None] = Field(default_factory=dict, sa_type=JSON)
+    base: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
+    fixed: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)
+    determined: list[str] = Field(default_factory=list, sa_type=JSON)
+    not_determined: list[str] = Field(default_factory=list, sa_type=JSON)
+    n_swings: int = 0
+    rms_residual_mm: float | None = None
+    noise_mm: float | None = None
     created_at: dt.datetime = Field(default_factory=utcnow, sa_type=DateTime(timezone=True))
 
 
@@ -95,7 +168,9 @@ class Job(SQLModel, table=True):
     __table_args__ = NEVER_REUSE_IDS
 
     id: int | None = Field(default=None, primary_key=True)
-    swing_id: int = _fk("swing.id")
+    # A swing's job (fit, optimize, study) or a session's (session-fit): one of the two.
+    swing_id: int | None = _optional_fk("swing.id", "CASCADE")
+    session_id: int | None = _optional_fk("swingsession.id", "CASCADE")
     golfer_id: int = _fk("golfer.id")
     coach_id: int = _fk("coach.id")
     kind: str = Field(max_length=16)
@@ -123,10 +198,13 @@ class Result(SQLModel, table=True):
             Integer, ForeignKey("job.id", ondelete="CASCADE"), nullable=False, unique=True
         )
     )
-    swing_id: int = _fk("swing.id")
+    swing_id: int | None = _optional_fk("swing.id", "CASCADE")
+    session_id: int | None = _optional_fk("swingsession.id", "CASCADE")
     golfer_id: int = _fk("golfer.id")
     coach_id: int = _fk("coach.id")
     kind: str = Field(max_length=16)
+    # The identified body the work used (None: the standard man scaled to the golfer).
+    body_version_id: int | None = _optional_fk("bodyversion.id")
     impact_speed: float | None = None
     # The sim result without its arrays (parameters, uncertainties, gains, study tables ...).
     summary: dict[str, Any] = Field(default_factory=dict, sa_type=JSON)

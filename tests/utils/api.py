@@ -31,13 +31,20 @@ class Api:
         from sqlmodel import Session, func, select
 
         from app.db import get_engine
-        from app.models import Coach, Golfer, Job, Result, Swing
+        from app.models import (
+            BodyVersion,
+            Coach,
+            Golfer,
+            Job,
+            LibraryClub,
+            Result,
+            Swing,
+            SwingSession,
+        )
 
+        tables = (Coach, Golfer, Swing, Job, Result, SwingSession, LibraryClub, BodyVersion)
         with Session(get_engine(self.settings)) as s:
-            return {
-                t.__name__: s.exec(select(func.count()).select_from(t)).one()
-                for t in (Coach, Golfer, Swing, Job, Result)
-            }
+            return {t.__name__: s.exec(select(func.count()).select_from(t)).one() for t in tables}
 
     def request(self, method: str, path: str, token: str | None = None, **kw):
         headers = kw.pop("headers", {})
