@@ -12,7 +12,7 @@ from sqlalchemy.exc import OperationalError
 
 from app.api import docs
 from app.api.errors import install_handlers
-from app.api.routes import coaches, golfers, health, jobs, swings
+from app.api.routes import clubs, coaches, golfers, health, jobs, sessions, swings
 from app.core.celery import make_celery
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
@@ -61,7 +61,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             headers={"Retry-After": "2"},
         )
 
-    for module in (health, coaches, golfers, swings, jobs, docs):
+    for module in (health, coaches, golfers, swings, sessions, clubs, jobs, docs):
         app.include_router(module.router, prefix=API_PREFIX)
 
     # The dashboard lives outside /api/v1.

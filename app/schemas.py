@@ -56,11 +56,13 @@ if TYPE_CHECKING:  # to the type checker they are strings; the checks are pydant
     Club: TypeAlias = str
     Label: TypeAlias = str
     Notes: TypeAlias = str
+    ClubName: TypeAlias = str
 else:
     Name = _text_type(200, min_length=1)
     Club = _text_type(40)
     Label = _text_type(200)
     Notes = _text_type(10_000, paragraphs=True)
+    ClubName = _text_type(40, min_length=1)
 
 
 def _iso_date(value: object) -> object:
@@ -145,10 +147,39 @@ class GolferPublic(Out):
 
 
 # -- swings ----------------------------------------------------------------------------------
+#: Kinds of swing a session records (sim.bodies.KIND_MODEL): the torso alone, torso and arms,
+#: or a full swing (the shoulder-arm-club model).
+SwingKind = Literal["torso", "torso-arms", "full"]
+RowId = Annotated[int, Field(ge=1, le=2**31 - 1)]
+
+
+class Addition(Strict):
+    """A known mass added for a swing (sim.bodies.Addition, SI); per-body limits and the bodies
+    each kind carries are checked by sim, each error naming the field."""
+
+    body: Literal["shoulders", "grip", "club_head"] = Field(
+        description="shoulders: worn about n0; grip: at_m below the wrist; club_head: at_m "
+        "below the shaft joint"
+    )
+    mass_kg: float = Field(ge=0.0, le=50.0)
+    at_m: float = Field(ge=0.0, le=2.0, description="distance from the body's joint, m")
+    inertia_kgm2: float = Field(0.0, ge=0.0, le=10.0, description="own inertia, kg m²")
+
+
 class SwingMeta(Strict):
     date: ISODate | None = Field(None, description="day of the session; default today")
-    club: Club = ""
+    club: Club = Field(
+        "",
+        description="the club as the coach names it; a preset name (driver, 3-wood, 5-iron, "
+        "wedge, paper-driver) also gives the model its descriptor",
+    )
     label: Label = ""
+    session_id: RowId | None = Field(None, description="a recording session of this golfer")
+    kind: SwingKind = "full"
+    additions: list[Addition] = Field(
+        default_factory=list, max_length=10, description="known additions the swing carried"
+    )
+    club_id: RowId | None = Field(None, description="a club of the coach's library")
 
 
 class SwingJSON(SwingMeta):
@@ -171,6 +202,13 @@ class SwingPublic(Out):
     phi: float | None
     plane_residual_mm: float | None
     created_at: UTCDateTime
+    session_id: int | None
+    kind: str
+    additions: list[dict[str, Any]]
+    club_id: int | None
+    club_spec: dict[str, Any] | None = Field(
+        description="the club's descriptor (sim.clubs.Club, SI) when known"
+    )
 
 
 class SwingDetail(SwingPublic):
@@ -215,13 +253,20 @@ class StudyJob(Strict):
     time_budget: Budget | None = None
 
 
+class SessionFitJob(Strict):
+    kind: Literal["session-fit"]
+    time_budget: Budget | None = None
+    late: bool = Field(False, description="free each swing's late torque slopes too")
+
+
 JobCreate = Annotated[FitJob | OptimizeJob | StudyJob, Field(discriminator="kind")]
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 
 class JobPublic(Out):
     id: int
-    swing_id: int
+    swing_id: int | None = Field(description="the swing of a fit, search or study")
+    session_id: int | None = Field(None, description="the session of a session-fit")
     golfer_id: int
     kind: str
     options: dict[str, Any]
@@ -239,9 +284,13 @@ class JobPublic(Out):
 class ResultSummary(Out):
     id: int
     job_id: int
-    swing_id: int
+    swing_id: int | None
+    session_id: int | None = None
     golfer_id: int
     kind: str
+    body_version_id: int | None = Field(
+        None, description="the identified body used; null: the standard man scaled to him"
+    )
     impact_speed: float | None
     created_at: UTCDateTime
 
@@ -271,6 +320,138 @@ class SessionPoint(BaseModel):
 class GolferHistory(BaseModel):
     golfer_id: int
     sessions: list[SessionPoint]
+
+
+# -- sessions, clubs, identified bodies -------------------------------------------------------
+Fixable = Literal["z1", "M_h", "I_h"]
+
+
+class SessionCreate(Strict):
+    date: ISODate | None = Field(None, description="day of the session; default today")
+    label: Label = ""
+    notes: Notes = ""
+    fixed: dict[Fixable, Annotated[float, Field(gt=0.0, le=10.0)]] = Field(
+        default_factory=dict,
+        description="body values measured instead of the tables': z1 m, M_h kg, I_h kg m²",
+    )
+
+
+class SessionPublic(Out):
+    id: int
+    golfer_id: int
+    date: dt.date = Field(validation_alias=AliasChoices("recorded_on", "date"))
+    label: str
+    notes: str
+    fixed: dict[str, float]
+    created_at: UTCDateTime
+
+
+class BodyVersionPublic(Out):
+    id: int
+    golfer_id: int
+    session_id: int | None
+    job_id: int | None
+    values: dict[str, float] = Field(
+        description="I_s, y1, M_a, I_a, z1, z2, M_h, I_h (SI) and tau_smx, tau_amx, tau_wmx (N m)"
+    )
+    sigma: dict[str, float | None] = Field(description="1σ given the fixed values")
+    base: dict[str, Any] = Field(description="J_s, J_a, h_a: what the data determine, with σ")
+    fixed: dict[str, Any]
+    determined: list[str]
+    not_determined: list[str]
+    n_swings: int
+    rms_residual_mm: float | None
+    noise_mm: float | None
+    created_at: UTCDateTime
+
+
+class SessionDetail(SessionPublic):
+    status: Literal["empty", "recorded", "fitting", "identified"] = Field(
+        description="no swings; swings, not fitted; a session-fit queued or running; identified"
+    )
+    kinds: dict[str, int] = Field(description="swings recorded of each kind")
+    swings: list[SwingPublic]
+    body: BodyVersionPublic | None = Field(description="the latest body it identified")
+    jobs: list[JobPublic] = Field(description="its session-fit jobs, newest first")
+
+
+MGrip = Annotated[float, Field(gt=0.0, le=2.0, description="grip part above the joint, kg")]
+IGrip = Annotated[float, Field(gt=0.0, le=1.0, description="its inertia, kg m²")]
+DGrip = Annotated[float, Field(ge=0.0, le=1.0, description="its mass centre below the wrist, m")]
+Z3 = Annotated[float, Field(gt=-0.8, lt=0.0, description="shaft joint (negative: below), m")]
+MS = Annotated[float, Field(gt=0.0, le=5.0, description="shaft and head below the joint, kg")]
+IC = Annotated[float, Field(gt=0.0, le=5.0, description="their inertia about their centre")]
+Z4 = Annotated[float, Field(ge=-1.6, lt=0.0, description="their mass centre, m")]
+Z5 = Annotated[float, Field(ge=-1.6, le=-0.5, description="face centre, m")]
+CS = Annotated[float, Field(gt=0.0, le=1e5, description="shaft stiffness, N m/rad")]
+Hz = Annotated[float, Field(ge=1.0, le=20.0, description="lowest shaft frequency, grip held")]
+DS = Annotated[float, Field(ge=0.0, le=100.0, description="shaft damping, N m s/rad")]
+Area = Annotated[float, Field(ge=0.0, le=0.1, description="head's drag area, m²")]
+Cd = Annotated[float, Field(ge=0.0, le=5.0, description="drag coefficient")]
+
+
+class ClubCreate(Strict):
+    """A club descriptor (sim.clubs.Club, SI, lengths along the club from the wrist, signed as
+    the model's: below the wrist is negative).  Give the shaft stiffness C_s or the lowest
+    frequency frequency_hz; the whole is checked by sim (each error names the field)."""
+
+    name: ClubName
+    m_grip: MGrip
+    I_grip: IGrip
+    d_grip: DGrip = 0.0
+    z3: Z3
+    M_s: MS
+    I_c: IC
+    z4: Z4
+    z5: Z5
+    C_s: CS | None = None
+    frequency_hz: Hz | None = None
+    D_s: DS = 1.0
+    A: Area = 0.0036
+    C_d: Cd = 0.4
+
+
+class ClubUpdate(Strict):
+    """Fields to change; the merged descriptor is checked again as a whole."""
+
+    name: ClubName | None = None
+    m_grip: MGrip | None = None
+    I_grip: IGrip | None = None
+    d_grip: DGrip | None = None
+    z3: Z3 | None = None
+    M_s: MS | None = None
+    I_c: IC | None = None
+    z4: Z4 | None = None
+    z5: Z5 | None = None
+    C_s: CS | None = None
+    frequency_hz: Hz | None = None
+    D_s: DS | None = None
+    A: Area | None = None
+    C_d: Cd | None = None
+
+
+class ClubPublic(BaseModel):
+    id: int | None = Field(description="the library club's id; null for a preset")
+    name: str
+    descriptor: dict[str, float] = Field(description="sim.clubs.Club's fields, SI")
+    frequency_hz: float = Field(description="lowest shaft frequency, grip held, Hz")
+    mass_kg: float = Field(description="grip part, shaft and head, kg")
+    created_at: UTCDateTime | None = None
+    updated_at: UTCDateTime | None = None
+
+
+class PlanPublic(BaseModel):
+    basis: str = Field(description="where the model is linearised: the session's fit, or none")
+    fit_job_id: int | None
+    criterion: str
+    noise_mm: float
+    current: dict[str, float | None] = Field(description="relative σ now (null: undetermined)")
+    ranking: list[dict[str, Any]] = Field(description="the next swings to record, best first")
+    protocol: list[dict[str, Any]] = Field(description="the smallest protocol to record next")
+    protocol_sigma: dict[str, float]
+    meets_targets: bool
+    targets: dict[str, float]
+    wall_time_s: float
 
 
 class Health(BaseModel):

@@ -30,13 +30,20 @@ from starlette.concurrency import run_in_threadpool
 from app import crud
 from app.api.bodies import THREAD_BYTES, FilePart, is_json, parse_json, parse_multipart
 from app.api.errors import from_pydantic, invalid, owned, plain_errors
+from app.api.session_uploads import (
+    SESSION_FIELDS,
+    SESSION_FORM,
+    markers_of,
+    session_columns,
+    session_form_values,
+)
 from app.models import Coach, Golfer, Swing
 from app.schemas import Club, Label, SwingJSON, SwingMeta
 
 if TYPE_CHECKING:
     from sim.recording import Recording
 
-FORM_FIELDS = ("file", "date", "club", "label")
+FORM_FIELDS = ("file", "date", "club", "label", *SESSION_FIELDS)
 CSV_FORM = {
     "type": "object",
     "required": ["file"],
@@ -51,6 +58,7 @@ CSV_FORM = {
         "date": {"type": "string", "format": "date", "description": "day of the session"},
         "club": TypeAdapter(Club).json_schema(),
         "label": TypeAdapter(Label).json_schema(),
+        **SESSION_FORM,
     },
 }
 
@@ -75,6 +83,7 @@ def store_upload(session: Session, coach: Coach, golfer_id: int, upload: Upload)
         recorded_on=meta.date,
         club=meta.club,
         label=meta.label,
+        session_fields=session_columns(session, coach, golfer, meta),
     )
 
 
@@ -102,7 +111,8 @@ def _read_csv_form(raw: bytes, content_type: str) -> tuple[str, SwingMeta]:
     # A form's blank field (an HTML date input left empty posts "date=") means "not given":
     # the default applies, as when the field is left out.
     try:
-        meta = SwingMeta.model_validate({k: v for k, v in form.items() if str(v).strip()})
+        given = {k: v for k, v in form.items() if str(v).strip()}
+        meta = SwingMeta.model_validate(session_form_values(given))
     except ValidationError as exc:
         raise from_pydantic(exc) from exc
     return text, meta
@@ -131,14 +141,20 @@ def read_upload(raw: bytes, content_type: str, json_only: bool = False) -> Uploa
     media = content_type.split(";")[0].strip().lower()
     if media == "multipart/form-data" and not json_only:
         text, meta = _read_csv_form(raw, content_type)
-        return Upload(_recording(lambda: Recording.from_csv(text), ("body", "file")), meta, "csv")
+        markers = markers_of(meta)
+        return Upload(
+            _recording(lambda: Recording.from_csv(text, markers), ("body", "file")), meta, "csv"
+        )
     if is_json(content_type):
         try:
             body = SwingJSON.model_validate(parse_json(raw))
         except ValidationError as exc:
             raise from_pydantic(exc) from exc
-        recording = _recording(lambda: Recording.from_json(body.recording), ("body", "recording"))
         meta = SwingMeta.model_validate(body.model_dump(exclude={"recording"}))
+        markers = markers_of(meta)
+        recording = _recording(
+            lambda: Recording.from_json(body.recording, markers), ("body", "recording")
+        )
         return Upload(recording, meta, "json")
     if json_only:
         raise HTTPException(status.HTTP_415_UNSUPPORTED_MEDIA_TYPE, "send application/json")
