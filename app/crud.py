@@ -826,8 +826,10 @@ def plan(session: Session, swing_session: SwingSession) -> dict[str, Any]:
     names = [s.club_spec["name"] for s in swings if s.club_spec and s.club_spec["name"] in CLUBS]
     club = max(set(names), key=names.count) if names else "paper-driver"
     fit_row = latest_session_fit(session, swing_session)
-    if fit_row is not None and fit_row.summary.get("swing_ids") == [row_id(s) for s in swings]:
-        tree = arrays.unpack(fit_row.summary, fit_row.arrays)
+    tree = {} if fit_row is None else arrays.unpack(fit_row.summary, fit_row.arrays)
+    # (The ids come back from the result's arrays as floats.)
+    fitted_ids = [int(i) for i in tree.get("swing_ids", [])]
+    if fit_row is not None and fitted_ids == [row_id(s) for s in swings]:
         fields = SessionFitResult.__dataclass_fields__
         fitted = SessionFitResult(**{k: v for k, v in tree.items() if k in fields})
         sim, _ = sim_session(session, swing_session)

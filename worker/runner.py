@@ -14,6 +14,7 @@ import logging
 import threading
 import time
 import traceback
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from celery.exceptions import SoftTimeLimitExceeded
@@ -21,11 +22,11 @@ from sqlalchemy import ColumnElement, and_, delete, or_, update
 from sqlalchemy.exc import OperationalError
 from sqlmodel import Session, col, select
 
-from app import arrays
+from app import arrays, crud
 from app.core.config import Settings
 from app.crud import row_id
 from app.db import get_engine
-from app.models import Golfer, Job, JobStatus, Result, Swing, utcnow
+from app.models import BodyVersion, Golfer, Job, JobStatus, Result, Swing, SwingSession, utcnow
 from sim.progress import Cancelled, Progress
 from worker.lifecycle import given_up, worker_lost
 
@@ -34,6 +35,23 @@ if TYPE_CHECKING:
     from sim.results import SearchResult
 
 log = logging.getLogger(__name__)
+
+
+@dataclass
+class Work:
+    """What a job runs on, read in the claim's session: a swing (fit, optimize, study) or a
+    session (session-fit) of the golfer, and the identified body the work uses."""
+
+    golfer: Golfer
+    swing: Swing | None = None
+    session_id: int | None = None
+    #: session-fit: the sim session of the stored swings, and their ids in its order.
+    sim_session: Any = None
+    swing_ids: list[int] = field(default_factory=list)
+    #: The body version used (its id and its SessionFitResult.body_version form).
+    body_id: int | None = None
+    body: dict[str, Any] | None = None
+
 
 PROGRESS_EVERY_S = 0.5  # fewest seconds between two progress writes
 
@@ -102,21 +120,24 @@ class JobRunner:
                     job.started_at = utcnow()
                     s.add(job)
                     s.commit()
-                swing, golfer = s.get(Swing, job.swing_id), s.get(Golfer, job.golfer_id)
                 kind, options = job.kind, dict(job.options)
+                work = _work(s, job)
         # Outside the session: on SQLite its transaction holds the write lock _finish needs.
         if error is not None:
             self._finish(JobStatus.failed, error=error)
             return {"job_id": self.job_id, "status": JobStatus.failed}
-        if swing is None or golfer is None:
-            return {"job_id": self.job_id, "skipped": "its swing no longer exists"}
+        if isinstance(work, str):
+            if work.startswith("skip: "):
+                return {"job_id": self.job_id, "skipped": work.removeprefix("skip: ")}
+            self._finish(JobStatus.failed, error=work)
+            return {"job_id": self.job_id, "status": JobStatus.failed}
 
         beat = threading.Thread(
             target=self._heartbeat, name=f"job-{self.job_id}-heartbeat", daemon=True
         )
         beat.start()
         try:
-            result = self._compute(kind, options, swing, golfer)
+            result = self._compute(kind, options, work)
         except OperationalError:
             raise  # transient (database away): the task retries and re-claims under its task id
         except SoftTimeLimitExceeded:
@@ -135,7 +156,7 @@ class JobRunner:
         finally:
             self._stop.set()
             beat.join(timeout=5)
-        self._store(kind, swing, result)
+        self._store(kind, work, result)
         return {"job_id": self.job_id, "status": JobStatus.succeeded}
 
     def _skip_reason(self) -> str:
@@ -154,28 +175,37 @@ class JobRunner:
                 return "cancelled before it started"
             return f"job is {job.status} under another delivery"
 
-    def _compute(
-        self, kind: str, options: dict[str, Any], swing: Swing, golfer: Golfer
-    ) -> dict[str, Any]:
+    def _compute(self, kind: str, options: dict[str, Any], work: Work) -> dict[str, Any]:
         # Budget: the caller's, never beyond the soft limit, so sim returns its best in time.
         ceiling = 0.9 * self.settings.job_soft_time_limit
         budget = min(float(options.get("time_budget") or ceiling), ceiling)
         progress, cancel = self._progress, self._cancel.is_set
         out: SearchResult
+        if kind == "session-fit":
+            from sim.session_fit import fit_session
+
+            fitted = fit_session(
+                work.sim_session,
+                progress=progress,
+                cancel=cancel,
+                time_budget=budget,
+                late=bool(options.get("late", False)),
+            )
+            return {
+                **fitted.to_dict(),
+                "swing_ids": work.swing_ids,
+                "body_version": fitted.body_version(work.session_id),
+            }
+        swing = work.swing
+        assert swing is not None  # every other kind runs on a swing
         if kind == "fit":
             from sim.fit import fit
 
             model = options.get("model", "shoulder-arm-club")
-            # The golfer's scaled standard man is the natural starting point for his body.
-            start = (
-                dict(golfer.parameters)
-                if model == "shoulder-arm-club" and golfer.parameters
-                else None
-            )
             out = fit(
                 recording_of(swing),
                 model=model,
-                start=start,
+                start=fit_start(model, work),
                 seed=int(options.get("seed", 0)),
                 progress=progress,
                 cancel=cancel,
@@ -248,22 +278,33 @@ class JobRunner:
             values["message"] = message
         self._update_mine(**values)
 
-    def _store(self, kind: str, swing: Swing, out: dict[str, Any]) -> None:
+    def _store(self, kind: str, work: Work, out: dict[str, Any]) -> None:
+        identified = out.pop("body_version", None)
         summary, blob = arrays.pack(out)
         speed = out.get("impact_speed")
+        golfer = work.golfer
         with Session(self.engine) as s:
             # Result and status change commit together: never a succeeded job without its result.
             claimed = s.exec(select(Job).where(self._mine()).with_for_update()).first()
             if claimed is None:
                 return  # cancelled or deleted while finishing: nothing to record
             s.exec(delete(Result).where(col(Result.job_id) == self.job_id))
+            body_id = work.body_id
+            if identified is not None:
+                s.exec(delete(BodyVersion).where(col(BodyVersion.job_id) == self.job_id))
+                body = _body_version(golfer, work.session_id, self.job_id, identified)
+                s.add(body)
+                s.flush()
+                body_id = body.id
             s.add(
                 Result(
                     job_id=self.job_id,
-                    swing_id=row_id(swing),
-                    golfer_id=swing.golfer_id,
-                    coach_id=swing.coach_id,
+                    swing_id=None if work.swing is None else row_id(work.swing),
+                    session_id=work.session_id,
+                    golfer_id=row_id(golfer),
+                    coach_id=golfer.coach_id,
                     kind=kind,
+                    body_version_id=body_id,
                     summary=summary,
                     arrays=blob,
                     impact_speed=float(speed) if isinstance(speed, (int, float)) else None,
@@ -277,6 +318,76 @@ class JobRunner:
             s.commit()
 
 
+def _work(s: Session, job: Job) -> Work | str:
+    """What ``job`` runs on; a string when it cannot run: ``skip: why`` when its row is gone
+    (deleted while queued), else the reason it fails."""
+    golfer = s.get(Golfer, job.golfer_id)
+    if golfer is None:
+        return "skip: its golfer no longer exists"
+    if job.session_id is not None:
+        swing_session = s.get(SwingSession, job.session_id)
+        if swing_session is None:
+            return "skip: its session no longer exists"
+        try:
+            sim_session, ids = crud.sim_session(s, swing_session)
+        except Exception as exc:  # noqa: BLE001 - no swings, or ones sim refuses: the outcome
+            return f"{type(exc).__name__}: {exc}"[:5000]
+        return Work(golfer, session_id=job.session_id, sim_session=sim_session, swing_ids=ids)
+    swing = s.get(Swing, job.swing_id) if job.swing_id is not None else None
+    if swing is None:
+        return "skip: its swing no longer exists"
+    work = Work(golfer, swing)
+    if job.kind == "fit":
+        # A later fit starts from (and holds) the golfer's latest identified body.
+        body = crud.latest_body(s, row_id(golfer))
+        if body is not None:
+            work.body_id, work.body = body.id, crud.body_version_dict(body)
+    else:
+        # A search or study uses the body of the fit it starts from.
+        work.body_id = job.options.get("fit", {}).get("body_version_id")
+    return work
+
+
+def fit_start(model: str, work: Work) -> dict[str, float] | None:
+    """Where a single-swing fit starts: the golfer's identified body (held) with the swing's
+    club and known additions folded in; without one, his scaled standard man."""
+    golfer, swing = work.golfer, work.swing
+    if model != "shoulder-arm-club":
+        return None
+    if work.body is None or swing is None:
+        return dict(golfer.parameters) if golfer.parameters else None
+    from sim.session_fit import identified_start
+
+    sim_swing = crud.sim_swing(swing)
+    return identified_start(
+        work.body, sim_swing.club, golfer.height_m, golfer.mass_kg, sim_swing.additions
+    )
+
+
+def _body_version(
+    golfer: Golfer, session_id: int | None, job_id: int, version: dict[str, Any]
+) -> BodyVersion:
+    """The body version row of a session-fit's ``SessionFitResult.body_version``."""
+    from sim.jsonable import finite
+
+    v = finite(version)
+    return BodyVersion(
+        golfer_id=row_id(golfer),
+        coach_id=golfer.coach_id,
+        session_id=session_id,
+        job_id=job_id,
+        values=v["values"],
+        sigma=v["sigma"],
+        base=v["base"],
+        fixed=v["fixed"],
+        determined=v["determined"],
+        not_determined=v["not_determined"],
+        n_swings=int(v["swings"]),
+        rms_residual_mm=v["rms_residual_mm"],
+        noise_mm=v["noise_mm"],
+    )
+
+
 def recording_of(swing: Swing) -> Recording:
     """The :class:`sim.recording.Recording` stored in a swing row."""
     from sim.recording import Recording
@@ -284,8 +395,8 @@ def recording_of(swing: Swing) -> Recording:
     data = arrays.load_arrays(swing.samples)
     return Recording(
         t=data["t"],
-        wrist=data["wrist"],
-        club=data["club"],
+        wrist=data.get("wrist"),
+        club=data.get("club"),
         shoulder=data.get("shoulder"),
         phi=swing.phi,
         plane_residual_mm=swing.plane_residual_mm,
