@@ -176,9 +176,11 @@ class SwingMeta(Strict):
     label: Label = ""
     session_id: RowId | None = Field(None, description="a recording session of this golfer")
     kind: SwingKind = "full"
-    additions: list[Addition] = Field(
-        default_factory=list, max_length=10, description="known additions the swing carried"
-    )
+    # Inline, not a $ref: the upload routes put this schema into the OpenAPI document whole.
+    additions: Annotated[
+        list[Addition],
+        WithJsonSchema({"type": "array", "maxItems": 10, "items": Addition.model_json_schema()}),
+    ] = Field(default_factory=list, max_length=10, description="known additions it carried")
     club_id: RowId | None = Field(None, description="a club of the coach's library")
 
 

@@ -50,8 +50,12 @@ class Tokens:
 
 # JSON Schema can say that a recording is a file or an object of number lists, not that its
 # time increases or that its club is 0.5-1.6 m long.  A schema-valid upload may therefore get a
-# 422, but only one that blames the recording itself: every other part must be accepted.
+# 422, but only one that blames the recording itself, or a session field the schema cannot
+# judge: a session or library club id that names none of the coach's, an addition the kind of
+# swing cannot carry (or heavier than sim takes on that body), a club on an elementary swing.
+# Every other part must be accepted.
 UPLOADS = {"upload_swing": ("body", "file"), "upload_swing_json": ("body", "recording")}
+SESSION_FIELDS = ("session_id", "club_id", "additions", "club")
 ACCEPTED = {401, 403, 404, 409, 429}
 
 
@@ -67,7 +71,8 @@ def valid_uploads_fail_only_on_the_recording(ctx, response, case) -> None:
         return
     recording = list(UPLOADS[case.operation.definition.raw["operationId"]])
     errors = response.json().get("detail", []) if code == 422 else []
-    if not errors or any(e["loc"][:2] != recording for e in errors):
+    judged = [recording, *(["body", f] for f in SESSION_FIELDS)]
+    if not errors or any(e["loc"][:2] not in judged for e in errors):
         raise RecordingRejected(
             operation=case.operation.label,
             title="Schema-valid upload rejected for more than its recording",
@@ -75,13 +80,35 @@ def valid_uploads_fail_only_on_the_recording(ctx, response, case) -> None:
         )
 
 
+# A club descriptor's checks across its fields are sim's (z5 < z4 < z3, C_s or frequency_hz and
+# not both, the grip part above the joint): a schema-valid one may get a 422, naming a field.
+CLUBS = {"create_club", "update_club"}
+
+
+def valid_clubs_fail_only_naming_a_field(ctx, response, case) -> None:
+    if case.meta is None or not case.meta.generation.mode.is_positive:
+        return
+    if response.status_code != 422:
+        return
+    errors = response.json().get("detail", [])
+    if not errors or any(len(e["loc"]) != 2 or e["loc"][0] != "body" for e in errors):
+        raise RecordingRejected(
+            operation=case.operation.label,
+            title="Schema-valid club rejected without naming its field",
+            message=response.text[:500],
+        )
+
+
 @schema.parametrize()
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 def test_the_api_answers_as_its_schema_says(case):
-    upload = case.operation.definition.raw["operationId"] in UPLOADS
+    operation = case.operation.definition.raw["operationId"]
+    upload, club = operation in UPLOADS, operation in CLUBS
+    extra = [valid_uploads_fail_only_on_the_recording] if upload else []
+    extra += [valid_clubs_fail_only_naming_a_field] if club else []
     response = case.call_and_validate(
-        excluded_checks=[positive_data_acceptance] if upload else None,
-        additional_checks=[valid_uploads_fail_only_on_the_recording] if upload else None,
+        excluded_checks=[positive_data_acceptance] if upload or club else None,
+        additional_checks=extra or None,
     )
     if response.status_code != 204:
         assert response.headers["content-type"][0].startswith("application/json")

@@ -80,7 +80,7 @@ def test_session_fit_identifies_the_body_and_later_fits_use_it(backend_env, star
     assert club.status_code == 201, club.text
     club = club.json()
     assert club["frequency_hz"] == pytest.approx(4.27, abs=0.01)  # docs/session.md's table
-    presets = api.request("GET", "/clubs/presets", token).json()
+    presets = api.request("GET", "/club-presets", token).json()
     assert {p["name"] for p in presets} == {"paper-driver", "driver", "3-wood", "5-iron", "wedge"}
 
     r = api.request(

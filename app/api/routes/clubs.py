@@ -11,7 +11,20 @@ from app.api.routing import StrictRoute
 from app.models import LibraryClub
 from app.schemas import ClubCreate, ClubPublic, ClubUpdate
 
-router = APIRouter(prefix="/clubs", tags=["clubs"], route_class=StrictRoute)
+router = APIRouter(tags=["clubs"], route_class=StrictRoute)
+
+
+# Not under /clubs: there, "presets" would also match /clubs/{club_id}, and its other methods
+# would answer 422 (not an id) instead of 405.
+@router.get(
+    "/club-presets",
+    operation_id="list_club_presets",
+    response_model=list[ClubPublic],
+    responses=answers(401, 422, 503),
+    summary="sim's preset clubs: the paper's driver and typical men's clubs",
+)
+def presets(coach: CoachDep) -> list[ClubPublic]:
+    return crud.club_presets()
 
 
 def _public(row: LibraryClub) -> ClubPublic:
@@ -19,7 +32,7 @@ def _public(row: LibraryClub) -> ClubPublic:
 
 
 @router.post(
-    "",
+    "/clubs",
     operation_id="create_club",
     status_code=status.HTTP_201_CREATED,
     response_model=ClubPublic,
@@ -34,7 +47,7 @@ def create(body: ClubCreate, coach: CoachDep, session: SessionDep) -> ClubPublic
 
 
 @router.get(
-    "",
+    "/clubs",
     operation_id="list_clubs",
     response_model=list[ClubPublic],
     responses=answers(401, 422, 503),
@@ -45,18 +58,7 @@ def list_(coach: CoachDep, session: SessionDep) -> list[ClubPublic]:
 
 
 @router.get(
-    "/presets",
-    operation_id="list_club_presets",
-    response_model=list[ClubPublic],
-    responses=answers(401, 422, 503),
-    summary="sim's preset clubs: the paper's driver and typical men's clubs",
-)
-def presets(coach: CoachDep) -> list[ClubPublic]:
-    return crud.club_presets()
-
-
-@router.get(
-    "/{club_id}",
+    "/clubs/{club_id}",
     operation_id="read_club",
     response_model=ClubPublic,
     responses=answers(401, 404, 422, 503),
@@ -67,7 +69,7 @@ def read(club_id: Id, coach: CoachDep, session: SessionDep) -> ClubPublic:
 
 
 @router.patch(
-    "/{club_id}",
+    "/clubs/{club_id}",
     operation_id="update_club",
     response_model=ClubPublic,
     responses=answers(401, 404, 413, 415, 422, 503),
@@ -84,7 +86,7 @@ def update(club_id: Id, body: ClubUpdate, coach: CoachDep, session: SessionDep) 
 
 
 @router.delete(
-    "/{club_id}",
+    "/clubs/{club_id}",
     operation_id="delete_club",
     status_code=status.HTTP_204_NO_CONTENT,
     responses=answers(401, 404, 422, 503),
