@@ -147,6 +147,8 @@ def _golfer_page(
         swings=crud.list_swings(session, golfer, newest_first=True),
         charts=views.golfer_trend_charts(sessions),
         latest={s.swing_id: s for s in sessions},
+        recording_sessions=crud.list_sessions(session, golfer),
+        bodies=crud.list_bodies(session, golfer),
         error=error,
     )
 

@@ -161,24 +161,25 @@ def swing_charts(bundle: SwingBundle) -> dict[str, Markup]:
             Series("fitted wrist", list(fitted["wrist_y"]), list(fitted["wrist_z"]), colour=GREEN),
             Series("fitted club head", list(fitted["head_y"]), list(fitted["head_z"]), colour=BLUE),
         ]
-    # Measured points last, so the fitted lines do not hide them.
-    pos += [
-        Series(
-            "recorded wrist",
-            rec["wrist"][:, 0].tolist(),
-            rec["wrist"][:, 1].tolist(),
-            colour=BLACK,
-            markers=True,
-        ),
-        Series(
-            "recorded club head",
-            rec["club"][:, 0].tolist(),
-            rec["club"][:, 1].tolist(),
-            colour=ORANGE,
-            markers=True,
-            shape="square",
-        ),
-    ]
+    # Measured points last, so the fitted lines do not hide them.  An elementary swing of a
+    # session has no club (a torso swing no wrist either): its shoulder is drawn instead.
+    for marker, name, colour, shape in (
+        ("wrist", "recorded wrist", BLACK, "round"),
+        ("club", "recorded club head", ORANGE, "square"),
+        ("shoulder", "recorded shoulder", PURPLE, "ring"),
+    ):
+        if marker in rec and (marker != "shoulder" or "club" not in rec):
+            points = rec[marker]
+            pos.append(
+                Series(
+                    name,
+                    points[:, 0].tolist(),
+                    points[:, 1].tolist(),
+                    colour=colour,
+                    markers=True,
+                    shape=shape,
+                )
+            )
     charts["positions"] = line_chart(
         pos,
         title="Measured and fitted positions in the swing plane",

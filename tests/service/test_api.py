@@ -43,6 +43,9 @@ OPERATIONS = {
     "read_golfer_history", "upload_swing", "upload_swing_json", "list_swings", "read_swing",
     "delete_swing", "list_swing_results", "create_job", "list_swing_jobs", "list_jobs",
     "read_job", "cancel_job", "read_job_result",
+    "create_session", "list_sessions", "read_session", "create_session_job", "plan_session",
+    "list_bodies", "create_club", "list_clubs", "list_club_presets", "read_club", "update_club",
+    "delete_club",
 }  # fmt: skip
 
 
