@@ -184,6 +184,7 @@ def test_the_latest_succeeded_result(session: Session, recording: Any) -> None:
         "job_id": second.id,
         "model": "shoulder-arm-club",
         "parameters": {"tau_smx": 120.0, "tau_amx": 80.0, "tau_wmx": 20.0, "phi": 0.7},
+        "body_version_id": None,  # the fit used the standard man: so will a search from it
     }
     with pytest.raises(crud.Conflict, match="is not a succeeded fit"):
         crud.fit_snapshot(session, swing, fit_job_id=10_000)
