@@ -86,6 +86,6 @@ Offset = Annotated[int, Query(ge=0, le=MAX_ID), BeforeValidator(_ascii_digits)]
 Limit = Annotated[int, Query(ge=1, le=1000), BeforeValidator(_ascii_digits)]
 
 #: Which results to list: one kind, or (None) every kind.
-ResultKind = Annotated[str | None, Query(pattern="^(fit|optimize|study)$")]
+ResultKind = Annotated[str | None, Query(pattern="^(fit|optimize|study|session-fit)$")]
 #: Whether result bodies carry their arrays (histories, residuals), or only their summaries.
 WithArrays = Annotated[bool, Query(description="include histories and residuals")]

@@ -76,10 +76,10 @@ def test_health_answers_while_an_upload_is_parsed(server, monkeypatch, kind):
     reader = "from_csv" if kind in ("csv", "dashboard") else "from_json"
     original = getattr(Recording, reader).__func__
 
-    def held(cls, data):
+    def held(cls, data, *markers):  # (the markers the swing's kind must have recorded)
         parsing.set()
         answered.wait(BOUND)
-        return original(cls, data)
+        return original(cls, data, *markers)
 
     monkeypatch.setattr(Recording, reader, classmethod(held))
     with ThreadPoolExecutor(1) as pool:
