@@ -639,10 +639,9 @@ def update_club(session: Session, club: LibraryClub, changes: Mapping[str, Any])
     """Apply ``changes`` and check the merged descriptor again; a new frequency_hz sets C_s."""
     merged: dict[str, Any] = {**club.descriptor, "name": club.name}
     merged |= {k: v for k, v in changes.items() if v is not None}
-    if changes.get("frequency_hz") is not None:
+    # The stored descriptor holds C_s: a new frequency replaces it (both at once are refused).
+    if changes.get("frequency_hz") is not None and changes.get("C_s") is None:
         merged.pop("C_s", None)
-    elif changes.get("C_s") is None:
-        merged.pop("frequency_hz", None)
     club.descriptor = club_descriptor(merged)
     club.name = merged["name"]
     club.updated_at = utcnow()

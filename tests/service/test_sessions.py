@@ -209,8 +209,12 @@ def test_another_coach_gets_404_on_every_new_route(two_coaches):
         r = api.request("POST", f"/golfers/{his['id']}/swings/json", other, json=body)
         assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", field], r.text
     assert api.rows() == before
-    # The owner still sees all of it.
-    assert api.request("GET", f"/sessions/{sid}", token).json()["swings"][0]["id"] == swing["id"]
+    # The owner still sees all of it, and cancels the session-fit (no worker took it) as any job.
+    detail = api.request("GET", f"/sessions/{sid}", token).json()
+    assert detail["swings"][0]["id"] == swing["id"] and detail["status"] == "fitting"
+    r = api.request("POST", f"/jobs/{job.json()['id']}/cancel", token)
+    assert r.status_code == 200 and r.json()["status"] == "cancelled", r.text
+    assert api.request("GET", f"/sessions/{sid}", token).json()["status"] == "recorded"
 
 
 BAD_FIELDS = {
@@ -273,6 +277,8 @@ def test_club_library_crud_and_checks(two_coaches):
     r = api.request(
         "POST", "/clubs", token, json={**_paper_driver(), "C_s": 100.0, "frequency_hz": 4}
     )
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "frequency_hz"]
+    r = api.request("PATCH", path, token, json={"C_s": 100.0, "frequency_hz": 4.0})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "frequency_hz"]
     r = api.request("POST", "/clubs", token, json={"name": "half"})
     assert r.status_code == 422
