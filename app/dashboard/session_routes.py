@@ -13,7 +13,7 @@ from app.api.deps import CeleryDep, Id, SessionDep
 from app.api.errors import owned
 from app.dashboard import session_views
 from app.dashboard.auth import PageCoach
-from app.dashboard.routes import _render, _see_other, router
+from app.dashboard.routes import _golfer_page, _render, _see_other, router
 from app.models import TERMINAL, Coach, Golfer, SwingSession
 from app.schemas import SessionCreate, SessionFitJob
 
@@ -95,8 +95,6 @@ def create_session(
             {"label": label, **({"date": date} if date.strip() else {})}
         )
     except ValidationError as exc:
-        from app.dashboard.routes import _golfer_page
-
         message = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in exc.errors())
         return _golfer_page(request, coach, session, golfer, 422, f"Session not created: {message}")
     row = crud.create_session(session, coach, golfer, body.model_dump())

@@ -385,3 +385,38 @@ def test_fuzzed_clubs_are_stored_whole_or_refused(two_coaches, changes):
 
         d = r.json()
         parse_club({**d["descriptor"], "name": d["name"]})  # what is stored, sim accepts
+
+
+def test_dashboard_session_pages_and_forms(two_coaches):
+    from tests.service.test_inputs import OWN, login
+
+    api, token, g, sid, swing, _, other, _ = two_coaches
+    login(api, token)
+    r = api.client.post(
+        f"/dashboard/golfers/{g['id']}/sessions",
+        data={"date": "2024-07-01", "label": "range"},
+        headers=OWN,
+        follow_redirects=False,
+    )
+    assert r.status_code == 303 and r.headers["location"].startswith("/dashboard/sessions/")
+    page = api.client.get(r.headers["location"])
+    assert page.status_code == 200 and "No swings yet" in page.text
+    before = api.rows()
+    r = api.client.post(
+        f"/dashboard/golfers/{g['id']}/sessions", data={"date": "2024-13-01"}, headers=OWN
+    )
+    assert r.status_code == 422 and "Session not created: date" in r.text
+    assert api.rows() == before
+    # The session with its torso swing: the checklist and the plan; the swing's own page draws
+    # its shoulder (it has no wrist or club).
+    page = api.client.get(f"/dashboard/sessions/{sid}")
+    assert page.status_code == 200 and 'id="record-next"' in page.text
+    assert "torso, plain" in page.text
+    swing_page = api.client.get(f"/dashboard/swings/{swing['id']}")
+    assert swing_page.status_code == 200 and "recorded shoulder" in swing_page.text
+    golfer_page = api.client.get(f"/dashboard/golfers/{g['id']}")
+    assert f'data-session="{sid}"' in golfer_page.text
+    login(api, other)
+    assert api.client.get(f"/dashboard/sessions/{sid}").status_code == 404
+    r = api.client.post(f"/dashboard/sessions/{sid}/jobs", headers=OWN, follow_redirects=False)
+    assert r.status_code == 404
