@@ -828,29 +828,35 @@ def plan(session: Session, swing_session: SwingSession) -> dict[str, Any]:
     tree = {} if fit_row is None else arrays.unpack(fit_row.summary, fit_row.arrays)
     # (The ids come back from the result's arrays as floats.)
     fitted_ids = [int(i) for i in tree.get("swing_ids", [])]
+    result, basis, fit_job_id = None, "", None
     if fit_row is not None and fitted_ids == [row_id(s) for s in swings]:
         fields = SessionFitResult.__dataclass_fields__
         fitted = SessionFitResult(**{k: v for k, v in tree.items() if k in fields})
         sim, _ = sim_session(session, swing_session)
-        result = plan_session(golfer_of_fit(fitted, sim), sim, fitted, None, club)
-        basis, fit_job_id = f"the session-fit of job {fit_row.job_id}", fit_row.job_id
-    else:
+        try:
+            result = plan_session(golfer_of_fit(fitted, sim), sim, fitted, None, club)
+            basis, fit_job_id = f"the session-fit of job {fit_row.job_id}", fit_row.job_id
+        except (KeyError, ValueError):
+            # A fit of torso swings alone leaves the arm unseen (no z2): nothing to linearise
+            # the full swings at, so the plan starts from what is known of him instead.
+            result = None
+    if result is None:
         known = latest_body(session, row_id(golfer))
         man = standard_man(golfer.height_m, golfer.mass_kg)
         if known is not None:
             from sim.bodies import Body
 
             body = Body(**{k: known.values[k] for k in Body.__dataclass_fields__})
-            strengths = {n: known.values[n] for n in STRENGTHS}
-            basis = f"no fit of these swings: body version {known.id}"
+            strengths = {n: known.values.get(n, man[n]) for n in STRENGTHS}
+            basis = f"no usable fit of these swings: body version {known.id}"
         else:
             body = standard_body(golfer.height_m, golfer.mass_kg)
             strengths = {n: man[n] for n in STRENGTHS}
-            basis = "no fit of these swings: the standard man scaled to him"
+            basis = "no usable fit of these swings: the standard man scaled to him"
         start = SimGolfer(
             body, strengths, preset_golfer("gmh").timing, golfer.height_m, golfer.mass_kg
         )
-        result, fit_job_id = plan_session(start, club=club), None
+        result = plan_session(start, club=club)
     out = result.to_dict()
     return {
         "basis": basis,

@@ -191,11 +191,13 @@ class JobRunner:
                 time_budget=budget,
                 late=bool(options.get("late", False)),
             )
-            return {
-                **fitted.to_dict(),
-                "swing_ids": work.swing_ids,
-                "body_version": fitted.body_version(work.session_id),
-            }
+            try:
+                version: dict[str, Any] | None = fitted.body_version(work.session_id)
+            except KeyError:
+                # Torso swings alone never see the arm (no z2): the fit stands, but it is not
+                # a body a later fit could hold.
+                version = None
+            return {**fitted.to_dict(), "swing_ids": work.swing_ids, "body_version": version}
         swing = work.swing
         assert swing is not None  # every other kind runs on a swing
         if kind == "fit":

@@ -420,3 +420,26 @@ def test_dashboard_session_pages_and_forms(two_coaches):
     assert api.client.get(f"/dashboard/sessions/{sid}").status_code == 404
     r = api.client.post(f"/dashboard/sessions/{sid}/jobs", headers=OWN, follow_redirects=False)
     assert r.status_code == 404
+
+
+def test_a_session_of_torso_swings_alone_stores_no_body(backend_env, start_worker):
+    """Torso swings never see the arm: the session-fit succeeds with its τ_smx / J_s, but makes
+    no body version, and later fits keep the standard man."""
+    api = Api(backend_env)
+    start_worker(api.env)
+    token = api.coach()
+    g = api.golfer(token)
+    sid = api.request("POST", f"/golfers/{g['id']}/sessions", token, json={}).json()["id"]
+    _, recorded = synthetic_session()
+    for s in recorded.swings[:2]:  # torso plain and with the bar
+        upload(api, token, g["id"], s, sid)
+    job = api.request("POST", f"/sessions/{sid}/jobs", token, json={"kind": "session-fit"})
+    done = api.wait(token, job.json()["id"], timeout=300)
+    assert done["status"] == "succeeded", done
+    result = api.request("GET", f"/jobs/{done['id']}/result", token).json()
+    assert set(result["data"]["strengths"]) == {"tau_smx"} and result["body_version_id"] is None
+    assert api.request("GET", f"/golfers/{g['id']}/bodies", token).json() == []
+    plan = api.request("GET", f"/sessions/{sid}/plan", token)
+    assert plan.status_code == 200 and plan.json()["fit_job_id"] is None, plan.text
+    assert api.request("GET", f"/sessions/{sid}", token).json()["status"] == "recorded"
+    api.close()
