@@ -148,8 +148,12 @@ class GolferPublic(Out):
 
 # -- swings ----------------------------------------------------------------------------------
 #: Kinds of swing a session records (sim.bodies.KIND_MODEL): the torso alone, torso and arms,
-#: or a full swing (the shoulder-arm-club model).
-SwingKind = Literal["torso", "torso-arms", "full"]
+#: or a full swing; a full swing may also be named by its model, shoulder-arm-club, and is
+#: stored as sim names it, full.
+SwingKind = Annotated[
+    Literal["torso", "torso-arms", "full", "shoulder-arm-club"],
+    AfterValidator(lambda kind: "full" if kind == "shoulder-arm-club" else kind),
+]
 RowId = Annotated[int, Field(ge=1, le=2**31 - 1)]
 
 

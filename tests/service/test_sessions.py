@@ -341,7 +341,8 @@ def test_fuzzed_session_fields_are_stored_whole_or_refused(two_coaches, fields, 
     _stored_whole_or_refused(api, r, before, "Swing")
     if r.status_code == 201:
         swing = r.json()
-        assert swing["kind"] == fields.get("kind", "full")
+        kind = fields.get("kind", "full")
+        assert swing["kind"] == ("full" if kind == "shoulder-arm-club" else kind)
         assert len(swing["additions"]) == len(fields.get("additions") or [])
 
 
@@ -443,3 +444,13 @@ def test_a_session_of_torso_swings_alone_stores_no_body(backend_env, start_worke
     assert plan.status_code == 200 and plan.json()["fit_job_id"] is None, plan.text
     assert api.request("GET", f"/sessions/{sid}", token).json()["status"] == "recorded"
     api.close()
+
+
+def test_a_full_swing_may_be_named_by_its_model(two_coaches):
+    api, token, g, sid, *_ = two_coaches
+    _, recorded = synthetic_session()
+    body = {"recording": recorded.swings[4].recording.to_json(), "session_id": sid}
+    r = api.request(
+        "POST", f"/golfers/{g['id']}/swings/json", token, json=body | {"kind": "shoulder-arm-club"}
+    )
+    assert r.status_code == 201 and r.json()["kind"] == "full", r.text
