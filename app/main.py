@@ -12,7 +12,18 @@ from sqlalchemy.exc import OperationalError
 
 from app.api import docs
 from app.api.errors import install_handlers
-from app.api.routes import captures, coaches, coaching, golfers, health, jobs, mappings, swings
+from app.api.routes import (
+    captures,
+    clubs,
+    coaches,
+    coaching,
+    golfers,
+    health,
+    jobs,
+    mappings,
+    sessions,
+    swings,
+)
 from app.core.celery import make_celery
 from app.core.config import Settings, get_settings
 from app.middleware import BodySizeLimit
@@ -61,7 +72,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             headers={"Retry-After": "2"},
         )
 
-    for module in (health, coaches, golfers, swings, coaching, captures, mappings, jobs, docs):
+    routers = (health, coaches, golfers, swings, sessions, clubs, coaching, captures, mappings)
+    for module in (*routers, jobs, docs):
         app.include_router(module.router, prefix=API_PREFIX)
 
     # The dashboard lives outside /api/v1.

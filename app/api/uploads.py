@@ -39,6 +39,13 @@ from app.api.captures import (
     read_capture,
 )
 from app.api.errors import from_pydantic, invalid, owned, plain_errors
+from app.api.session_uploads import (
+    SESSION_FIELDS,
+    SESSION_FORM,
+    markers_of,
+    session_columns,
+    session_form_values,
+)
 from app.models import Coach, Golfer, Swing
 from app.schemas import Club, Label, SwingJSON, SwingMeta
 
@@ -46,7 +53,7 @@ if TYPE_CHECKING:
     from sim.capture import Capture
     from sim.recording import Recording
 
-FORM_FIELDS = ("file", "date", "club", "label", *CAPTURE_FIELDS)
+FORM_FIELDS = ("file", "date", "club", "label", *CAPTURE_FIELDS, *SESSION_FIELDS)
 CSV_FORM = {
     "type": "object",
     "required": ["file"],
@@ -63,6 +70,7 @@ CSV_FORM = {
         "club": TypeAdapter(Club).json_schema(),
         "label": TypeAdapter(Label).json_schema(),
         **FORM_PROPERTIES,
+        **SESSION_FORM,
     },
 }
 
@@ -89,6 +97,7 @@ def store_upload(session: Session, coach: Coach, golfer_id: int, upload: Upload)
         club=meta.club,
         label=meta.label,
         capture=upload.capture,
+        session_fields=session_columns(session, coach, golfer, meta),
     )
 
 
@@ -111,7 +120,8 @@ def _read_form(raw: bytes, content_type: str) -> tuple[bytes, SwingMeta, Capture
     # A form's blank field (an HTML date input left empty posts "date=") means "not given":
     # the default applies, as when the field is left out.
     try:
-        meta = SwingMeta.model_validate({k: v for k, v in form.items() if str(v).strip()})
+        given = {k: v for k, v in form.items() if str(v).strip()}
+        meta = SwingMeta.model_validate(session_form_values(given))
     except ValidationError as exc:
         raise from_pydantic(exc) from exc
     return upload.content, meta, options
@@ -132,7 +142,8 @@ def _read_file(
         raise invalid(
             ("body", "file"), f"the file is not UTF-8 text: {exc.reason} at byte {exc.start}"
         ) from exc
-    recording = _recording(lambda: Recording.from_csv(text), ("body", "file"))
+    markers = markers_of(meta)
+    recording = _recording(lambda: Recording.from_csv(text, markers), ("body", "file"))
     if options.given():
         name = options.given()[0]
         raise invalid(("body", name), "applies to C3D and TRC files only, not to a CSV")
@@ -174,8 +185,11 @@ def read_upload(
             body = SwingJSON.model_validate(parse_json(raw))
         except ValidationError as exc:
             raise from_pydantic(exc) from exc
-        recording = _recording(lambda: Recording.from_json(body.recording), ("body", "recording"))
         meta = SwingMeta.model_validate(body.model_dump(exclude={"recording"}))
+        markers = markers_of(meta)
+        recording = _recording(
+            lambda: Recording.from_json(body.recording, markers), ("body", "recording")
+        )
         return Upload(recording, meta, "json")
     if json_only:
         raise HTTPException(status.HTTP_415_UNSUPPORTED_MEDIA_TYPE, "send application/json")

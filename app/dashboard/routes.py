@@ -151,6 +151,8 @@ def _golfer_page(
         charts=views.golfer_trend_charts(sessions),
         latest={s.swing_id: s for s in sessions},
         mappings=_mapping_names(session, coach),
+        recording_sessions=crud.list_sessions(session, golfer),
+        bodies=crud.list_bodies(session, golfer),
         error=error,
     )
 

@@ -7,7 +7,7 @@ reasons, whether a person set it, and the dropped frames.  Both tables are AUTOI
 SQLite, as migration 0002 made the others (ids never reused).
 
 Revision ID: 0004_captures
-Revises: 0002
+Revises: 0003_sessions
 """
 
 from collections.abc import Sequence
@@ -17,7 +17,7 @@ import sqlmodel
 from alembic import op
 
 revision: str = "0004_captures"
-down_revision: str | None = "0002"
+down_revision: str | None = "0003_sessions"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 

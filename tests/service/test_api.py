@@ -45,6 +45,9 @@ OPERATIONS = {
     "read_job", "cancel_job", "read_job_result", "read_capture", "set_segmentation",
     "reset_segmentation", "create_mapping", "list_mappings", "read_mapping", "update_mapping",
     "delete_mapping", "what_if", "what_if_sliders",
+    "create_session", "list_sessions", "read_session", "create_session_job", "plan_session",
+    "list_bodies", "create_club", "list_clubs", "list_club_presets", "read_club", "update_club",
+    "delete_club",
 }  # fmt: skip
 
 

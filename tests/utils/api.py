@@ -31,9 +31,21 @@ class Api:
         from sqlmodel import Session, func, select
 
         from app.db import get_engine
-        from app.models import Coach, Golfer, Job, MarkerMapping, Result, Swing, SwingCapture
+        from app.models import (
+            BodyVersion,
+            Coach,
+            Golfer,
+            Job,
+            LibraryClub,
+            MarkerMapping,
+            Result,
+            Swing,
+            SwingCapture,
+            SwingSession,
+        )
 
-        tables = (Coach, Golfer, Swing, Job, Result, MarkerMapping, SwingCapture)
+        tables = (Coach, Golfer, Swing, Job, Result, SwingSession, LibraryClub, BodyVersion)
+        tables += (MarkerMapping, SwingCapture)
         with Session(get_engine(self.settings)) as s:
             return {t.__name__: s.exec(select(func.count()).select_from(t)).one() for t in tables}
 
