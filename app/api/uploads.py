@@ -102,7 +102,7 @@ def store_upload(session: Session, coach: Coach, golfer_id: int, upload: Upload)
 
 
 def _read_form(raw: bytes, content_type: str) -> tuple[bytes, SwingMeta, CaptureOptions]:
-    form = parse_multipart(raw, content_type)
+    form = parse_multipart(raw, content_type, max_parts=len(FORM_FIELDS))
     upload = form.pop("file", None)
     if not isinstance(upload, FilePart):
         raise invalid(

@@ -222,6 +222,35 @@ def test_the_form_overrides_are_applied(coach):
     assert abs(cap["segmentation"]["t_impact"] - truth.t_impact) < 0.001
 
 
+def test_a_capture_joins_a_session_with_every_form_field_at_once(coach):
+    """The capture fields and the session fields together (12 parts): the form's part cap
+    follows the fields it knows, and the swing keeps both its capture and its session."""
+    api, token, golfer_id = coach
+    c3d, _ = capture("c3d-240-z")
+    sid = api.request("POST", f"/golfers/{golfer_id}/sessions", token, json={}).json()["id"]
+    form = {
+        "date": "2024-05-01",
+        "club": "paper-driver",
+        "label": "0.5 kg at the grip",
+        "mapping": "plug-in-gait",
+        "left_handed": "false",
+        "units": "mm",
+        "up_axis": "z",
+        "session_id": str(sid),
+        "kind": "full",
+        "additions": '[{"body": "grip", "mass_kg": 0.5, "at_m": 0.0}]',
+    }
+    swing = upload(api, token, golfer_id, c3d, **form)
+    assert swing.status_code == 201, swing.text[:300]
+    body = swing.json()
+    assert (body["session_id"], body["kind"], body["source"]) == (sid, "full", "c3d")
+    assert body["additions"][0]["mass_kg"] == 0.5
+    cap = api.request("GET", f"/swings/{body['id']}/capture", token)
+    assert cap.status_code == 200 and cap.json()["up_axis"] == "+z"
+    session = api.request("GET", f"/sessions/{sid}", token).json()
+    assert [s["id"] for s in session["swings"]] == [body["id"]]
+
+
 # -- the segmentation -----------------------------------------------------------------------------
 def test_a_segmentation_override_retrims_the_swing_and_resets(coach):
     api, token, golfer_id = coach
