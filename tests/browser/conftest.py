@@ -27,7 +27,7 @@ from tests.utils.browser import (
     run_job,
     scene_of_gmh,
 )
-from tests.utils.services import Worker, require_service, service_env, settings_from
+from tests.utils.services import ROOT, Worker, require_service, service_env, settings_from
 from tests.utils.wait import wait_for
 
 
@@ -35,6 +35,17 @@ from tests.utils.wait import wait_for
 def artifacts() -> Path:
     ARTIFACTS.mkdir(exist_ok=True)
     return ARTIFACTS
+
+
+@pytest.fixture(scope="session")
+def shots(artifacts) -> Path:
+    """Where screenshots go: docs/screenshots/ under DOWNSWING_SCREENSHOTS=1, else artifacts/,
+    so that a test run leaves the committed files alone."""
+    if os.environ.get("DOWNSWING_SCREENSHOTS") == "1":
+        out = ROOT / "docs" / "screenshots"
+        out.mkdir(parents=True, exist_ok=True)
+        return out
+    return artifacts
 
 
 @pytest.fixture(scope="session")

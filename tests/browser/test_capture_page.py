@@ -10,9 +10,6 @@ from sqlmodel import Session
 
 from app.db import get_engine
 from app.models import Swing
-from tests.utils.services import ROOT
-
-SCREENSHOTS = ROOT / "docs" / "screenshots"
 
 
 def _capture_file(tmp_path: Path) -> Path:
@@ -34,7 +31,7 @@ def _n_samples(service, swing_id: int) -> int:
         return swing.n_samples
 
 
-def test_a_capture_is_uploaded_shown_whole_and_retrimmed(logged_in, service, tmp_path):
+def test_a_capture_is_uploaded_shown_whole_and_retrimmed(logged_in, service, tmp_path, shots):
     page = logged_in
     page.set_viewport_size({"width": 1440, "height": 900})
     page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
@@ -58,8 +55,7 @@ def test_a_capture_is_uploaded_shown_whole_and_retrimmed(logged_in, service, tmp
         assert dropped.count() == 1
         assert page.locator("#impact-reason").inner_text().startswith("the club face crosses")
         assert "angular velocity" in page.locator("#top-reason").inner_text()
-        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-        shot = SCREENSHOTS / "capture-1440.png"
+        shot = shots / "capture-1440.png"
         section.screenshot(path=str(shot))
         assert shot.stat().st_size < 300_000
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import datetime as dt
 import io
-import os
 from pathlib import Path
 
 import pytest
@@ -25,21 +24,11 @@ from app.viewer.view import PALETTES
 from tests.browser.test_viewer import open_view, render_until
 from tests.utils.browser import colour_pixels, recording_csv
 from tests.utils.results import store_result
-from tests.utils.services import ROOT
 from tests.utils.wait import wait_for
 
 WIDTHS = (390, 1440)
 MAX_BYTES = 300_000
 STRONGER = ("tau_smx", "tau_amx", "tau_wmx")
-
-
-@pytest.fixture(scope="session")
-def shots(artifacts) -> Path:
-    if os.environ.get("DOWNSWING_SCREENSHOTS") == "1":
-        out = ROOT / "docs" / "screenshots"
-        out.mkdir(parents=True, exist_ok=True)
-        return out
-    return artifacts
 
 
 def save(png: bytes, path: Path) -> None:

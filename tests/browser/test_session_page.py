@@ -8,10 +8,7 @@ from __future__ import annotations
 import httpx
 
 from tests.service.test_sessions import synthetic_session
-from tests.utils.services import ROOT
 from tests.utils.wait import wait_for
-
-SCREENSHOTS = ROOT / "docs" / "screenshots"
 
 
 def _upload_session(service) -> tuple[int, int, list[dict]]:
@@ -46,7 +43,7 @@ def _upload_session(service) -> tuple[int, int, list[dict]]:
     return gid, sid, swings
 
 
-def test_session_page_runs_the_session_fit_and_shows_the_body(logged_in, service):
+def test_session_page_runs_the_session_fit_and_shows_the_body(logged_in, service, shots):
     page = logged_in
     gid, sid, swings = _upload_session(service)
     page.goto(f"{service.base}/dashboard/sessions/{sid}")
@@ -80,11 +77,10 @@ def test_session_page_runs_the_session_fit_and_shows_the_body(logged_in, service
     rms = page.locator("#recorded tbody tr td.num").all_inner_texts()
     assert all(t.endswith(" mm") for t in rms), rms
 
-    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     for width in (1440, 390):
         page.set_viewport_size({"width": width, "height": 900})
         page.goto(f"{service.base}/dashboard/sessions/{sid}")
-        page.screenshot(path=str(SCREENSHOTS / f"session-{width}.png"), full_page=True)
+        page.screenshot(path=str(shots / f"session-{width}.png"), full_page=True)
     page.set_viewport_size({"width": 1024, "height": 720})
 
     page.goto(f"{service.base}/dashboard/golfers/{gid}")
