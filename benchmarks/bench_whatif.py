@@ -41,7 +41,7 @@ from sim.presets import preset
 from sim.simulate import simulate
 from sim.whatif import sliders, what_if
 
-#: The p95 budget of a slider's round trip through the service, ms (issue 12).
+#: The p95 budget of a slider's round trip through the service, ms.
 BUDGET_MS = 100.0
 
 

@@ -223,7 +223,7 @@ def test_size_guard():
 
 
 def test_error_payload_is_plain_python():
-    # Every error reaches JSON payloads: numpy indices must not leak into row (issue 8).
+    # Every error reaches JSON payloads: numpy indices must not leak into row.
     err = RecordingError("late sample", row=np.int64(12), field=np.str_("t"))
     assert type(err.row) is int and type(err.field) is str and type(err.problem) is str
     assert json.dumps({"row": err.row, "field": err.field}) == '{"row": 12, "field": "t"}'

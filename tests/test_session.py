@@ -1,4 +1,4 @@
-"""Session identification (issue 10, sim half): fit_session and plan_session on synthetic
+"""Session identification: fit_session and plan_session on synthetic
 sessions of a golfer who is not the standard man, and the session's inputs.
 
 The golfer: G. M. Hunt's vector with shoulder inertia −20 % and arm mass and inertia +25 %,

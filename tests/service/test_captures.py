@@ -1,4 +1,4 @@
-"""Capture files through the service (issue 11): C3D and TRC uploads told apart by content,
+"""Capture files through the service: C3D and TRC uploads told apart by content,
 imported whole and segmented, fitted by a real worker, their segmentation shown, overridden and
 reset, coaches' marker mappings; every bad file a one-line 422 that stored nothing, on both
 databases.  The captures are G. M. Hunt's fitted swing, recorded as a lab does

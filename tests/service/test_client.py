@@ -1,4 +1,4 @@
-"""A client generated from the live OpenAPI schema works as generated (issue 8, item 12).
+"""A client generated from the live OpenAPI schema works as generated.
 
 An integrator's path: a real uvicorn process serves the API on a free loopback port, a real
 Celery worker runs the jobs, ``openapi-python-client`` generates a package from the schema the

@@ -1,4 +1,4 @@
-"""The event loop keeps serving while an upload is parsed (issue 8, item 1), and the reader
+"""The event loop keeps serving while an upload is parsed, and the reader
 processes that take large uploads never outlive the API.
 
 A real uvicorn server runs the app in a thread of this process.  Parsing is made to wait, at a

@@ -1,4 +1,4 @@
-"""Hostile input through the HTTP routes (issue 8): each class of bad input gets a clean 4xx
+"""Hostile input through the HTTP routes: each class of bad input gets a clean 4xx
 that names what is wrong, on both databases, never a 500, and nothing is stored."""
 
 from __future__ import annotations

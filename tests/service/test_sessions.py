@@ -1,4 +1,4 @@
-"""Sessions through the service (issue 10, docs/session.md): a recording session's swings
+"""Sessions through the service (docs/session.md): a recording session's swings
 uploaded with their kinds, additions and clubs, a session-fit through a real Celery worker, the
 identified body stored as a version, and later fits that use it; on both backends.  Coach
 isolation on every new route, and the session fields' refusals (422 naming the field, nothing
