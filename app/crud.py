@@ -899,14 +899,13 @@ def swing_session_fields(
     }
 
 
-def sim_swing(swing: Swing) -> Any:
-    """The :class:`sim.session.SessionSwing` a stored swing is."""
-    from sim.bodies import Addition
+def recording_of(swing: Swing) -> Any:
+    """The :class:`sim.recording.Recording` stored in a swing row (an elementary swing's
+    missing markers None)."""
     from sim.recording import Recording
-    from sim.session import SessionSwing
 
     data = arrays.load_arrays(swing.samples)
-    recording = Recording(
+    return Recording(
         t=data["t"],
         wrist=data.get("wrist"),
         club=data.get("club"),
@@ -914,6 +913,14 @@ def sim_swing(swing: Swing) -> Any:
         phi=swing.phi,
         plane_residual_mm=swing.plane_residual_mm,
     )
+
+
+def sim_swing(swing: Swing) -> Any:
+    """The :class:`sim.session.SessionSwing` a stored swing is."""
+    from sim.bodies import Addition
+    from sim.session import SessionSwing
+
+    recording = recording_of(swing)
     spec = swing.club_spec
     club = None
     if spec is not None:

@@ -31,7 +31,6 @@ from sim.progress import Cancelled, Progress
 from worker.lifecycle import given_up, worker_lost
 
 if TYPE_CHECKING:
-    from sim.recording import Recording
     from sim.results import SearchResult
 
 log = logging.getLogger(__name__)
@@ -206,7 +205,7 @@ class JobRunner:
 
             model = options.get("model", "shoulder-arm-club")
             out = fit(
-                recording_of(swing),
+                crud.recording_of(swing),
                 model=model,
                 start=fit_start(model, work),
                 seed=int(options.get("seed", 0)),
@@ -390,19 +389,4 @@ def _body_version(
         n_swings=int(v["swings"]),
         rms_residual_mm=v["rms_residual_mm"],
         noise_mm=v["noise_mm"],
-    )
-
-
-def recording_of(swing: Swing) -> Recording:
-    """The :class:`sim.recording.Recording` stored in a swing row."""
-    from sim.recording import Recording
-
-    data = arrays.load_arrays(swing.samples)
-    return Recording(
-        t=data["t"],
-        wrist=data.get("wrist"),
-        club=data.get("club"),
-        shoulder=data.get("shoulder"),
-        phi=swing.phi,
-        plane_residual_mm=swing.plane_residual_mm,
     )

@@ -19,12 +19,11 @@ import pytest
 from pydantic import SecretStr
 from sqlmodel import Session
 
-from app import arrays
 from app.crud import create_coach
 from app.db import get_engine
-from app.models import Job, JobStatus, Result
 from app.viewer import grants
 from tests.utils.browser import recording_csv
+from tests.utils.results import store_result
 from tests.utils.services import ROOT, service_env, settings_from
 from tests.utils.wait import wait_for
 
@@ -123,32 +122,8 @@ def _swing_with_results(dep: Deployment, coach: str, gmh, name: str, label: str)
             .raise_for_status()
             .json()
         )
-    with Session(get_engine(dep.settings)) as s:
-        for kind, out in (("fit", best), ("optimize", optimal)):
-            job = Job(
-                swing_id=swing["id"],
-                golfer_id=golfer["id"],
-                coach_id=dep.coach_ids[coach],
-                kind=kind,
-                status=JobStatus.succeeded,
-                progress=1.0,
-            )
-            s.add(job)
-            s.commit()
-            summary, blob = arrays.pack(out)
-            s.add(
-                Result(
-                    job_id=job.id,
-                    swing_id=swing["id"],
-                    golfer_id=golfer["id"],
-                    coach_id=dep.coach_ids[coach],
-                    kind=kind,
-                    summary=summary,
-                    arrays=blob,
-                    impact_speed=out["impact_speed"],
-                )
-            )
-            s.commit()
+    for kind, out in (("fit", best), ("optimize", optimal)):
+        store_result(dep.settings, swing["id"], kind, out)
     return swing["id"]
 
 
