@@ -39,6 +39,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
+from sim.arm_torque import PARAMETERS as ARM_LAW
+from sim.arm_torque import build_up, same_history
 from sim.body_check import BODY, BodyNote, assess_body, body_assumed, delta_chi2
 from sim.fit_quality import FitWarning, assess
 from sim.measured import (
@@ -135,6 +137,11 @@ PROBE_TAU_A2 = (-400.0, -150.0, 150.0, 400.0)
 PROBE_T_A = (0.0, 0.06, 0.12)
 PROBE_CAP = 0.1
 PROBE_KEEP = ((14, 12),)
+#: A probe row whose arm ramp τ_a1 is set to keep the fit's own build-up rate differs from the
+#: plain row when their τ_a1 differ by more than this fraction; it is then probed too.
+PROBE_RAMP_DIFFERS = 0.2
+#: The most probes, each about the branch the last one took.
+PROBE_ROUNDS = 2
 #: The deepest search a caller may ask for (``restarts``).
 MAX_RESTARTS = 20
 #: Where the starts spread (sim.fit.spread_starts): strengths within ± this fraction of the
@@ -525,10 +532,14 @@ def branch_starts(model: str, space: Space, x: np.ndarray) -> np.ndarray:
     """Starts from ``x`` on the arm-torque law's other branches (shoulder-arm-club; none for
     the arm-club models): τ_a2 of ``PROBE_TAU_A2`` from each ``PROBE_T_A``, τ_amx raised under a
     falling slope and lowered under a rising one (a cap with a falling slope after it draws much
-    the same swing as a lower cap)."""
+    the same swing as a lower cap).  Where x builds its arm torque with its slope as well as its
+    ramp (a slow τ_a1 and a rising τ_a2 from t_a ≈ 0 draw a fast ramp), a row that keeps τ_a1
+    leaves the arms without their torque; so each row is also probed with τ_a1 set to keep x's
+    rate of build-up (:func:`sim.arm_torque.build_up`), when that τ_a1 differs from x's."""
     if model != "shoulder-arm-club":
         return np.zeros((0, x.size))
-    i = {name: space.names.index(name) for name in ("tau_amx", "tau_a2", "t_a")}
+    i = {name: space.names.index(name) for name in ARM_LAW}
+    built = build_up(*(float(x[i[n]]) for n in ARM_LAW))
     rows = []
     for slope in PROBE_TAU_A2:
         for t_a in PROBE_T_A:
@@ -536,6 +547,14 @@ def branch_starts(model: str, space: Space, x: np.ndarray) -> np.ndarray:
             row[i["tau_a2"]], row[i["t_a"]] = slope, t_a
             row[i["tau_amx"]] *= 1.0 - PROBE_CAP * np.sign(slope)
             rows.append(row)
+            if built is None:
+                continue
+            peak, t_peak = built
+            rate = peak / t_peak - (slope if t_a < t_peak else 0.0)
+            if abs(rate - row[i["tau_a1"]]) > PROBE_RAMP_DIFFERS * row[i["tau_a1"]]:
+                kept = row.copy()
+                kept[i["tau_a1"]] = rate
+                rows.append(kept)
 
     out: np.ndarray = np.clip(np.array(rows).reshape(-1, x.size), space.lower, space.upper)
     return out
@@ -736,16 +755,23 @@ def fit(
 
         # The other branches of the arm-torque law about the fit: the slope τ_a2 of either
         # sign from early or late t_a, the cap moved to match; the data may hold them too.
+        # A branch taken is probed about in turn: from a law that builds its torque by its
+        # slope, the branches that keep that build-up lie one probe further.
         ev.fraction, ev.message = 0.85, "probing the arm torque's other branches"
-        X0 = branch_starts(m.name, search, x_best[: len(search.names)])
-        if len(X0):
+        for _ in range(PROBE_ROUNDS):
+            X0 = branch_starts(m.name, search, x_best[: len(search.names)])
+            if not len(X0):
+                break
             X, costs, expired = run_starts(X0, PROBE_KEEP, "branches")
+            taken = False
             if costs[0] < cost_best:
                 x2, c2 = _least_squares(_Problem(res, full, X[0], full), X[0], FINAL_NFEV)
                 if c2 < cost_best:
-                    x_best, cost_best = x2, c2
+                    x_best, cost_best, taken = x2, c2, True
             if expired:
                 raise BudgetExpired
+            if not taken:
+                break
     except BudgetExpired:
         stopped = True
 
@@ -918,7 +944,9 @@ def _profile_sigma(
     for a quadratic cost) and ± the fractions of x_i ``profiled`` gives; σ_i is the largest of
     its points'.  Each point is a held fit from x (:func:`sim.multistart.held_fits`), all of
     them in one batch an iteration; a point held at a fraction starts from each of ``near``
-    too (other minima, :func:`_near_ends`), and its cost is the lowest of its starts."""
+    too (other minima, :func:`_near_ends`) and, for the arm's cap, from the valley where it
+    trades with its ramp and slope (:func:`_valley_starts`); its cost is the lowest of its
+    starts."""
     out = np.zeros(x.size)
     points: list[tuple[int, float]] = []
     starts: list[tuple[int, np.ndarray]] = []  # (point, the vector it starts from)
@@ -933,7 +961,8 @@ def _profile_sigma(
                 value = float(np.clip(x[i] + sign * step, space.lower[i], space.upper[i]))
                 if value == x[i]:  # at its bound, that side is the bound's, not the data's
                     continue
-                starts += [(len(points), start) for start in (x, *(near if far else ()))]
+                others = (*near, *_valley_starts(space, x, i, value)) if far else ()
+                starts += [(len(points), start) for start in (x, *others)]
                 points.append((i, value))
     if not points:
         return out, None
@@ -963,6 +992,24 @@ def _profile_sigma(
         delta = abs(value - x[i])
         out[i] = max(out[i], delta / math.sqrt(dchi2) if dchi2 > 0.25 else 2.0 * delta)
     return out, better
+
+
+def _valley_starts(space: Space, x: np.ndarray, i: int, value: float) -> list[np.ndarray]:
+    """Starts for the arm's cap held at ``value`` (parameter ``i``; none for another) along the
+    valley where cap, ramp and late slope trade (:mod:`sim.arm_torque`): x with its late slope
+    moved to the top (t_a = 0), and x with the ramp, slope and t_a that draw its torque history
+    under the held cap.  From x alone a held fit stops at the valley's wall: on B. J. Hunt's
+    builds the truth's cap, held, refits to Δχ² 0.5-7 from these and to 21-300 from x."""
+    if space.names[i] != "tau_amx" or not all(n in space.names for n in ARM_LAW):
+        return []
+    k = [space.names.index(n) for n in ARM_LAW]
+    top = x.copy()
+    top[k[3]] = 0.0
+    matched = x.copy()
+    matched[k[1:]] = same_history(
+        value, x[k], space.lower[k[1:]], space.upper[k[1:]], space.scale[k[1:]]
+    )
+    return [top, matched] if x[k[3]] > 0.0 else [matched]
 
 
 def _near_ends(

@@ -15,6 +15,7 @@ Tolerances, with reasons:
 from __future__ import annotations
 
 import importlib
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -183,13 +184,78 @@ def test_the_profile_follows_a_valley_that_turns(monkeypatch):
     golfer = draw_golfers(10, 1)[9]
     rec = synthesize("shoulder-arm-club", golfer.params, NOISE_MM, seed=1009)
     followed = fit(rec, start=golfer.body())
+    # From x alone: neither other minima, nor the valley's starts, nor the probe's rows that
+    # keep the build-up and its second round, whose minima widen σ too.
     monkeypatch.setattr(fit_module, "PROFILE_ENDS", 0)
+    monkeypatch.setattr(fit_module, "_valley_starts", lambda *args: [])
+    monkeypatch.setattr(fit_module, "PROBE_RAMP_DIFFERS", math.inf)
+    monkeypatch.setattr(fit_module, "PROBE_ROUNDS", 1)
     walled = fit(rec, start=golfer.body())
     truth = golfer.params["tau_amx"]
     err = abs(followed.parameters["tau_amx"] - truth)
     assert err > 0.05 * truth  # the case: the data hold the cap 5 % or more from the truth
     assert abs(walled.parameters["tau_amx"] - truth) > 5.0 * walled.uncertainties["tau_amx"]
     assert err <= 2.0 * followed.uncertainties["tau_amx"]
+
+
+def _seed_1(i: int):
+    """Golfer i of seed 1 (the 500 of docs/model.md's table), his recording and true speed."""
+    golfer = draw_golfers(i + 1, 1)[i]
+    rec = synthesize("shoulder-arm-club", golfer.params, NOISE_MM, seed=1000 + i)
+    return golfer, rec, simulate("shoulder-arm-club", golfer.params).impact_speed
+
+
+@pytest.mark.parametrize("i", [357, 447])
+def test_the_profile_starts_along_the_valley(monkeypatch, i):
+    """Golfers 357 and 447 of seed 1 (B. J. Hunt's geometry): the fit ends where the fit from
+    the truth ends, or lower, with τ_amx 7 and 13 % low.  Held at the truth's cap, the rest
+    fits again to Δχ² 5.1 and 1.6 from the valley's starts (sim.fit._valley_starts: x with its
+    late slope moved to the top, and the law that keeps x's torque history under the held
+    cap, sim.arm_torque.same_history), and to 153 and 54 from x.  With them the truth is within
+    3σ; from x and the search's other minima alone it was 6.6σ and 4.6σ away."""
+    golfer, rec, speed = _seed_1(i)
+    along = fit(rec, start=golfer.body())
+    monkeypatch.setattr(fit_module, "_valley_starts", lambda *args: [])
+    walled = fit(rec, start=golfer.body())
+    truth = golfer.params["tau_amx"]
+    assert along.cost == pytest.approx(walled.cost, rel=1e-6)  # the same minimum
+    assert abs(walled.parameters["tau_amx"] - truth) > 3.0 * walled.uncertainties["tau_amx"]
+    assert abs(along.parameters["tau_amx"] - truth) <= 3.0 * along.uncertainties["tau_amx"]
+    assert success(golfer.params, speed, along.to_dict(), True, speed_sigma_aware=True)
+
+
+@pytest.fixture(scope="module")
+def golfer_270():
+    golfer, rec, speed = _seed_1(270)
+    return golfer, rec, speed, fit(rec, start=golfer.body())
+
+
+def test_the_probe_reaches_the_truths_branch(golfer_270):
+    """Golfer 270 of seed 1 (B. J. Hunt's geometry, a 18 ms arm ramp): the search ends on a
+    slow ramp (τ_a1 816 N m/s) whose rising slope of 3000 N m/s from the top builds the arms'
+    torque instead (cost 850.8).  The first probe keeps that law's branch (692.5), above the
+    truth's cost (675.9); probed about in turn, with the rows that keep the arms' rate of
+    build-up (sim.arm_torque.build_up), it reaches a fast ramp with a falling slope from
+    0.19 s (621.3)."""
+    golfer, rec, speed, result = golfer_270
+    assert result.cost <= truth_cost(golfer.params, rec)
+    assert sum(s["stage"] == "branches" for s in result.stages) == 2
+    assert success(golfer.params, speed, result.to_dict(), True, speed_sigma_aware=True)
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("PROBE_RAMP_DIFFERS", math.inf), ("PROBE_ROUNDS", 1)],
+    ids=["rows keeping tau_a1 only", "one probe"],
+)
+def test_without_either_the_probe_misses_it(golfer_270, monkeypatch, name, value):
+    """Each of the two is needed: without the rows that keep the build-up, or with one probe,
+    the fit ends at 692.5 with τ_amx 17 % low, beyond 3σ."""
+    golfer, rec, speed, _ = golfer_270
+    monkeypatch.setattr(fit_module, name, value)
+    result = fit(rec, start=golfer.body())
+    assert result.cost > 1.01 * truth_cost(golfer.params, rec)
+    assert not success(golfer.params, speed, result.to_dict(), True, speed_sigma_aware=True)
 
 
 def test_the_populations_test_judges_by_sigma_only_when_asked():
