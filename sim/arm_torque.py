@@ -73,12 +73,21 @@ def same_history(
         out: np.ndarray = arm_torque(t, tau_amx, q[0], q[1], q[2]) - target
         return out
 
+    def slopes(q: np.ndarray) -> np.ndarray:
+        """∂τ_a/∂(τ_a1, τ_a2, t_a) on the grid: zero where a clip holds the torque."""
+        ramp = q[0] * t
+        after = np.maximum(t - q[2], 0.0)
+        free = np.abs(np.clip(ramp, -tau_amx, tau_amx) + q[1] * after) < tau_amx
+        return np.column_stack(
+            [t * (free & (np.abs(ramp) < tau_amx)), after * free, -q[1] * (free & (t > q[2]))]
+        )
+
     lo, hi = np.asarray(lower), np.asarray(upper)
     ramp = law[1] * tau_amx / law[0]  # the law's ramp to the new cap in the same time
     best, best_cost = np.array(law[1:]), np.inf
     for t_a in (law[3], *T_A_STARTS):
         q0 = np.clip([ramp, law[2], t_a], lo, hi)
-        sol = least_squares(misfit, q0, bounds=(lo, hi), x_scale=np.asarray(scale))
+        sol = least_squares(misfit, q0, jac=slopes, bounds=(lo, hi), x_scale=np.asarray(scale))
         if sol.cost < best_cost:
             best, best_cost = sol.x, sol.cost
     return float(best[0]), float(best[1]), float(best[2])
