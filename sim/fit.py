@@ -14,8 +14,10 @@ the late slopes and their times), advanced together by a batched Levenberg–Mar
 (:mod:`sim.multistart`, one integrator batch an iteration); the winner converged by bounded
 least squares (``least_squares``, trust region reflective, ``x_scale`` the typical sizes,
 central-difference Jacobians in one batch of 2n); then a probe of the arm torque's other
-branches.  Uncertainties: σ = √diag((JᵀJ)⁻¹) s, s² = Σ r²/(m − n), at the solution, widened to
-reach every other minimum found within Δχ² = 4.  The result carries the noise the recording
+branches, keeping the arms' rate of build-up, run once more about a branch it takes.
+Uncertainties: σ = √diag((JᵀJ)⁻¹) s, s² = Σ r²/(m − n), at the solution, widened to reach
+every other minimum found within Δχ² = 4 and, for the strengths, to their profile (the arm's
+cap's along its valley: docs/model.md, "σ").  The result carries the noise the recording
 shows (:mod:`sim.noise`), RMS ÷ noise and the fit-quality warning (:mod:`sim.fit_quality`).
 
 Gaps (samples where a marker was not seen, NaN in the recording) are left out of the residuals.
@@ -535,7 +537,8 @@ def branch_starts(model: str, space: Space, x: np.ndarray) -> np.ndarray:
     the same swing as a lower cap).  Where x builds its arm torque with its slope as well as its
     ramp (a slow τ_a1 and a rising τ_a2 from t_a ≈ 0 draw a fast ramp), a row that keeps τ_a1
     leaves the arms without their torque; so each row is also probed with τ_a1 set to keep x's
-    rate of build-up (:func:`sim.arm_torque.build_up`), when that τ_a1 differs from x's."""
+    rate of build-up (:func:`sim.arm_torque.build_up`), when that τ_a1 differs from the row's
+    by more than ``PROBE_RAMP_DIFFERS``."""
     if model != "shoulder-arm-club":
         return np.zeros((0, x.size))
     i = {name: space.names.index(name) for name in ARM_LAW}
