@@ -7,7 +7,7 @@ from __future__ import annotations
 from urllib.parse import quote
 
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from sqlmodel import Session
 
@@ -131,6 +131,8 @@ def test_inviting_and_revoking(fuzzed, golfer_id, email):
     ),
     value=IDS,
 )
+@example(path="/dashboard/me/swings/{}", value="..")
+@example(path="/dashboard/me/swings/{}/view", value=".")
 def test_his_own_pages(fuzzed, path, value):
     academy, cookie = fuzzed
     api = academy.api
@@ -142,7 +144,10 @@ def test_his_own_pages(fuzzed, path, value):
         follow_redirects=False,
     )
     _check(api, before, r)
-    if r.status_code < 300 and "/swings/" in path:
+    # The path as sent: the client drops "." and ".." segments, as a browser does, so a value
+    # ".." asks for his own page one level up ("/dashboard/me/"), which names no swing.
+    sent = r.request.url.path
+    if r.status_code < 300 and "/swings/" in path and sent.startswith("/dashboard/me/swings/"):
         # His one swing, and no other, however its id was written ("01", " 1"). A redirect
         # (Starlette's, from "0/" to "0") shows nothing: its target is a value drawn too.
         assert int(value.strip()) == academy.swing["id"], value
