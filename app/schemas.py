@@ -694,3 +694,10 @@ class CapturePublic(BaseModel):
     )
     phi: float = Field(description="the downswing's swing-plane inclination, rad")
     plane_residual_mm: float
+    stated_speed: float | None = Field(
+        None, description="a club-head speed another instrument measured (m/s), as uploaded"
+    )
+    stated_s: float | None = Field(
+        None,
+        description="the instant stated_speed applies to (s from the first frame); null: impact",
+    )

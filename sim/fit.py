@@ -1087,6 +1087,13 @@ def _result(
             None if math.isnan(v) else round(float(v), 4) for v in np.hypot(d[:, 0], d[:, 1])
         ]
     rms = float(math.sqrt(np.nanmean(np.concatenate(squares))))
+
+    def head_speed_at(t: float) -> float:
+        one = simulate_batch(m, params, 1, t_samples=np.array([t]), t_post=T_POST)
+        ev.n_simulations += one.n_simulations
+        return float(one.history(0)["head_speed"][0])
+
+    measured = compare(rec, swing.impact_speed, swing.impact_time, t_top, head_speed_at)
     noise = 1e3 * marker_noise(rec)
     noise_mm = noise if math.isfinite(noise) else None
     warning = assess(rms, noise_mm, rec.t, {k: v for k, v in residuals.items() if k != "t"})
@@ -1120,5 +1127,5 @@ def _result(
         noise_mm=noise_mm,
         rms_ratio=None if noise_mm is None else rms / noise_mm,
         warning=warning,
-        measured=compare(rec, swing.impact_speed, swing.impact_time, t_top),
+        measured=measured,
     )

@@ -10,6 +10,7 @@ held parameters of the fit; :func:`compare` sets the last two beside the fitted 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,12 +107,17 @@ def recording_start(recording: Recording) -> dict[str, float]:
 @dataclass(frozen=True)
 class Comparison:
     """The fitted impact beside the measured one: speeds (m/s) and times (s, the recording's
-    clock), and the differences (fitted − measured: %, s)."""
+    clock), and the differences (fitted − measured: %, s); and beside a speed another
+    instrument stated (``stated_speed``, at ``stated_time`` or at impact when that is None),
+    the fit's head speed at that same instant (``fitted_at_stated``)."""
 
     measured_speed: float | None
     fitted_speed: float
     measured_time: float | None
     fitted_time: float
+    stated_speed: float | None = None
+    stated_time: float | None = None
+    fitted_at_stated: float | None = None
 
     @property
     def speed_difference_percent(self) -> float | None:
@@ -123,6 +129,12 @@ class Comparison:
     def time_difference_s(self) -> float | None:
         return None if self.measured_time is None else self.fitted_time - self.measured_time
 
+    @property
+    def stated_difference_percent(self) -> float | None:
+        if self.stated_speed is None or self.fitted_at_stated is None:
+            return None
+        return 100.0 * (self.fitted_at_stated / self.stated_speed - 1.0)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "measured_speed": self.measured_speed,
@@ -131,17 +143,36 @@ class Comparison:
             "measured_time": self.measured_time,
             "fitted_time": self.fitted_time,
             "time_difference_s": self.time_difference_s,
+            "stated_speed": self.stated_speed,
+            "stated_time": self.stated_time,
+            "fitted_at_stated": self.fitted_at_stated,
+            "stated_difference_percent": self.stated_difference_percent,
         }
 
 
 def compare(
-    recording: Recording, impact_speed: float, impact_time: float, t_top: float
+    recording: Recording,
+    impact_speed: float,
+    impact_time: float,
+    t_top: float,
+    speed_at: Callable[[float], float],
 ) -> Comparison | None:
     """The fit's impact (its speed, and its time ``impact_time`` on the model's clock, which
-    starts at ``t_top`` on the recording's) beside what the recording measured, or None when it
-    measured neither."""
-    if recording.impact_speed is None and recording.impact_time is None:
+    starts at ``t_top`` on the recording's) beside what the recording measured, and the fit's
+    head speed ``speed_at(t)`` (t on the model's clock) beside a speed stated at an instant;
+    None when the recording measured and stated nothing."""
+    stated = recording.stated_speed
+    if recording.impact_speed is None and recording.impact_time is None and stated is None:
         return None
+    at = recording.stated_time
     return Comparison(
-        recording.impact_speed, float(impact_speed), recording.impact_time, t_top + impact_time
+        recording.impact_speed,
+        float(impact_speed),
+        recording.impact_time,
+        t_top + impact_time,
+        stated_speed=stated,
+        stated_time=at,
+        fitted_at_stated=None
+        if stated is None
+        else float(impact_speed if at is None else speed_at(at - t_top)),
     )

@@ -41,8 +41,10 @@ SHOULDER_COLUMNS = ("shoulder_y", "shoulder_z")
 #: The hub's track, an optional column pair beside the markers: where n0 was at each sample
 #: when the golfer's hub moved (a capture's), the base motion a fit prescribes.
 HUB_COLUMNS = ("hub_y", "hub_z")
-#: What a capture measured at impact, optional scalars of the 2-D JSON form.
-IMPACT_KEYS = ("y_ball", "impact_time", "impact_speed")
+#: What a capture measured at impact, and a club-head speed another instrument stated (a
+#: launch monitor's, or the capture system's own report) with the instant it applies to:
+#: optional scalars of the 2-D JSON form.
+IMPACT_KEYS = ("y_ball", "impact_time", "impact_speed", "stated_speed", "stated_time")
 #: Markers a recording may hold, each a (y, z) column pair.  A full swing has wrist and club
 #: (and the shoulder when captured); the elementary swings of a session have no club: shoulder
 #: and wrist (torso-arms) or the shoulder alone (torso).
@@ -229,6 +231,10 @@ class Recording:
     in m of the wrist joint and the club-face centre relative to n0; ``shoulder`` (n, 2) the
     lead shoulder joint; ``phi`` the plane's inclination to the vertical (rad) and
     ``plane_residual_mm`` the RMS out-of-plane residual (mm), both set only by a 3-D fit.
+    ``y_ball``, ``impact_time`` and ``impact_speed`` are what a capture measured at impact (the
+    ball line, m; s on this clock; m/s); ``stated_speed`` is a club-head speed another
+    instrument stated (a launch monitor's, m/s), at ``stated_time`` on this clock (s), or at
+    impact when that is None.
     A marker not recorded is None: a full swing has wrist and club, an elementary swing
     shoulder and wrist, or the shoulder alone (a club needs the wrist it hangs from).
     A marker's rows may be NaN where it was not seen (gaps, within :mod:`sim.gaps`'s rules).
@@ -245,6 +251,8 @@ class Recording:
     y_ball: float | None = None
     impact_time: float | None = None
     impact_speed: float | None = None
+    stated_speed: float | None = None
+    stated_time: float | None = None
 
     def __post_init__(self) -> None:
         t = _as_points(self.t, "t", 0)
@@ -275,6 +283,8 @@ class Recording:
             ("y_ball", -REACH, REACH),
             ("impact_time", float(t[-1]), float(t[0]) + DURATION[1]),
             ("impact_speed", 0.0, IMPACT_SPEED_MAX),
+            ("stated_speed", 0.0, IMPACT_SPEED_MAX),
+            ("stated_time", float(t[0]), float(t[0]) + DURATION[1]),
         )
         for name, lo, hi in bounds:
             value = getattr(self, name)
@@ -284,6 +294,8 @@ class Recording:
                 raise RecordingError(f"{value!r} is outside [{lo:.6g}, {hi:.6g}]", field=name)
             if value is not None:
                 object.__setattr__(self, name, float(value))
+        if self.stated_time is not None and self.stated_speed is None:
+            raise RecordingError("a stated instant needs the speed stated", field="stated_time")
         object.__setattr__(self, "t", _read_only(t))
         for name, a in pts.items():
             object.__setattr__(self, name, _read_only(a))
@@ -475,7 +487,7 @@ class Recording:
 
     def to_json(self) -> dict[str, Any]:
         """The 2-D form: column names -> lists of floats (``null`` in gaps), plus ``phi``,
-        ``plane_residual_mm``, ``y_ball``, ``impact_time`` and ``impact_speed`` when set."""
+        ``plane_residual_mm`` and the :data:`IMPACT_KEYS` when set."""
         out: dict[str, Any] = {
             name: [None if math.isnan(x) else x for x in v.tolist()]
             for name, v in self._columns().items()

@@ -30,8 +30,19 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_import_writes_the_swing_and_fit_takes_it(files, tmp_path):
+    """A speed stated at impact (here the model's own, as a launch monitor would give it) is
+    kept with the capture, and the fit sets its head speed beside it: within 1 %, the
+    tolerance of a fit's speed on this capture (the paper golfers' identification's)."""
+    from sim.simulate import simulate
+
+    model, params = preset("gmh")
+    speed = simulate(model, params).impact_speed
     out = tmp_path / "swing.json"
-    result = runner.invoke(app, ["import", str(files["swing.c3d"]), "--out", str(out), "--json"])
+    result = runner.invoke(
+        app,
+        ["import", str(files["swing.c3d"]), "--out", str(out), "--json"]
+        + ["--stated-speed", f"{speed:.2f}"],
+    )
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["frame"]["handedness"] == "right" and report["frame"]["up_axis"] == "+z"
@@ -45,6 +56,13 @@ def test_import_writes_the_swing_and_fit_takes_it(files, tmp_path):
         d["rms_residual_mm"] < 3.3
         and abs(d["capture"]["t_top"] - report["segmentation"]["t_top"]) < 0.01
     )
+    measured = d["measured"]
+    assert measured["stated_speed"] == round(speed, 2) and measured["stated_time"] is None
+    assert measured["fitted_at_stated"] == d["impact_speed"]
+    assert abs(measured["stated_difference_percent"]) < 1.0
+    human = runner.invoke(app, ["fit", str(out), "--preset", "gmh"])
+    assert human.exit_code == 0, human.output
+    assert f"stated {round(speed, 2):.2f} m/s at impact: the fit's head" in human.stdout
 
 
 def test_fit_a_trc_capture_directly_left_handed(files):
@@ -137,6 +155,35 @@ def test_import_the_real_hands_and_club_trc(tmp_path):
     assert report["mapping"]["name"] == "hands-club"
     assert abs(report["segmentation"]["t_impact"] - meta["events_s"]["I"]) < 0.005
     assert report["report"]["hub"]["sigma_mm"][0] > 0
+
+
+def test_import_keeps_a_stated_speed_and_its_instant(tmp_path):
+    """The sheet's stated club-head speed at its impact sample: kept with the capture, its
+    instant carried to the recording's clock (from the segmented top) exactly; what cannot be
+    a statement is a one-line error naming the field, exit 2, nothing written."""
+    meta = json.loads((DATA / "neal_TW_wiffle.json").read_text())
+    trc, out = str(DATA / "neal_TW_wiffle.trc"), tmp_path / "n.json"
+    at = meta["events_s"]["I"]
+    stated = ["--stated-speed", str(meta["club_head_speed_mps"]), "--stated-at", str(at)]
+    result = runner.invoke(app, ["import", trc, "--out", str(out), *stated])
+    assert result.exit_code == 0, result.output
+    assert f"stated club-head speed 51.19 m/s at {at:.4f} s" in result.stdout
+    stored = json.loads(out.read_text())
+    assert stored["source"]["stated"] == {"speed": meta["club_head_speed_mps"], "t": at}
+    top = stored["segmentation"]["t_top"]
+    assert stored["recording"]["stated_time"] == pytest.approx(at - top, abs=1e-12)
+    for args, field in (
+        (["--stated-speed", "0"], "stated_speed"),
+        (["--stated-speed", "150"], "stated_speed"),
+        (["--stated-at", "2.0"], "t_stated"),
+        (["--stated-speed", "50", "--stated-at", "99"], "t_stated"),
+        (["--stated-speed", "50", "--stated-at", "0.5"], "t_stated"),
+    ):
+        bad = tmp_path / "bad.json"
+        refused = runner.invoke(app, ["import", trc, "--out", str(bad), *args])
+        assert refused.exit_code == 2, (args, refused.output)
+        assert f"field {field}" in refused.stderr and refused.stderr.count("\n") == 1
+        assert not bad.exists()
 
 
 def test_synth_a_realistic_capture_and_import_it(tmp_path):

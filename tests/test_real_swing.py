@@ -20,8 +20,9 @@ What is checked, with the tolerances and their reasons:
   the speed of the last frames is data
   of a capture's fit, sim.measured.SPEED_WEIGHT), and the hands-and-club swing's fitted impact
   is within 5 ms of its impact sample (measured 4.7 ms: the segmented impact, where the face
-  crosses its address line, is 4.8 ms after it); within 3 % of its stated 51.2 m/s, it is not
-  (strict xfail, the measured figure in the reason);
+  crosses its address line, is 4.8 ms after it); the sheet's stated 51.2 m/s, given with the
+  capture at its impact sample, is within 3 % of the fit's head speed at that instant
+  (measured +2.3 %; +4.0 % against the fit's speed at its own impact, 4.7 ms later);
 - realistic synthetic captures (sim.capture.synthetic.REALISTIC: 12 cm of hub travel, hands'
   plane 7° steeper and 5 cm off, 15 mm skin markers, elbow bent 20° at the top, the trail
   shoulder occluded, 3 mm noise, 240 Hz; benchmarks/realistic_captures.py measures them) of
@@ -78,9 +79,20 @@ CAPTURES = {
 GAIN = {"gears iron": 0.45, "gears driver": 0.65, "neal": 0.45}
 
 
+NEAL = json.loads((DATA / "neal_TW_wiffle.json").read_text())
+
+
 @pytest.fixture(scope="module")
 def captures():
-    return {name: import_capture(path.read_bytes()) for name, path in CAPTURES.items()}
+    """Each capture as imported; Neal's with the sheet's stated club-head speed at its impact
+    sample, as a coach enters a launch monitor's."""
+    stated = {
+        "neal": {"stated_speed": NEAL["club_head_speed_mps"], "t_stated": NEAL["events_s"]["I"]}
+    }
+    return {
+        name: import_capture(path.read_bytes(), **stated.get(name, {}))
+        for name, path in CAPTURES.items()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -145,21 +157,25 @@ def test_a_real_capture_fits_to_the_goal(fits, name):
 
 
 def test_the_hands_and_club_fit_finds_impact_within_5_ms_of_its_sample(captures, fits):
-    meta = json.loads((DATA / "neal_TW_wiffle.json").read_text())
+    meta = NEAL
     measured = fits["neal"].measured
     assert measured is not None
     fitted = captures["neal"].segmentation.t_top + measured.fitted_time
     assert abs(fitted - meta["events_s"]["I"]) < 0.005
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: 53.22 m/s, +4.0 % of the stated 51.2 m/s (taken 4.8 ms before the "
-    "capture's impact, where the head goes 52.82 m/s): docs/model.md",
-)
-def test_the_hands_and_club_fit_against_its_stated_speed(fits):
-    meta = json.loads((DATA / "neal_TW_wiffle.json").read_text())
-    assert fits["neal"].impact_speed == pytest.approx(meta["club_head_speed_mps"], rel=0.03)
+def test_the_hands_and_club_fit_against_its_stated_speed(captures, fits):
+    """The sheet states 51.2 m/s at its impact sample, 4.7 ms before the fit's impact: the fit's
+    head at that instant is within 3 % of it (measured 52.36 m/s, +2.3 %); at its own impact,
+    where the face crosses its address line, it goes 53.22 m/s (+4.0 %), within 1 % of what
+    the capture's own frames measure there (52.82 m/s)."""
+    measured = fits["neal"].measured
+    assert measured is not None and measured.stated_speed == NEAL["club_head_speed_mps"]
+    t_top = captures["neal"].segmentation.t_top
+    assert measured.stated_time == pytest.approx(NEAL["events_s"]["I"] - t_top, abs=1e-12)
+    assert measured.fitted_at_stated is not None
+    assert measured.fitted_at_stated < measured.fitted_speed  # the head still gains speed
+    assert abs(measured.stated_difference_percent or 0.0) <= 3.0
 
 
 def _arm_and_face_reach(params: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:

@@ -671,6 +671,8 @@ def _captured() -> Recording:
         y_ball=0.12,
         impact_time=float(rec.t[-1]) + 0.004,
         impact_speed=52.1,
+        stated_speed=51.2,
+        stated_time=float(rec.t[-1]) - 0.003,
     )
 
 
@@ -684,6 +686,7 @@ def test_a_captures_extras_round_trip_through_csv_and_json():
         rec.impact_time,
         rec.impact_speed,
     )
+    assert (back.stated_speed, back.stated_time) == (rec.stated_speed, rec.stated_time)
     csv = Recording.from_csv(rec.to_csv())
     assert csv.hub is not None and np.array_equal(csv.hub, rec.hub, equal_nan=True)
     assert csv.impact_speed is None  # a CSV holds columns only
@@ -697,6 +700,9 @@ def test_a_captures_extras_round_trip_through_csv_and_json():
         ({"impact_time": 0.0}, "impact_time"),  # before the last sample
         ({"y_ball": 4.0}, "y_ball"),
         ({"y_ball": float("nan")}, "y_ball"),
+        ({"stated_speed": 0.0 - 1e-9}, "stated_speed"),
+        ({"stated_speed": 50.0, "stated_time": -0.01}, "stated_time"),  # before the top
+        ({"stated_time": 0.2}, "stated_time"),  # an instant with no speed stated
     ],
 )
 def test_a_captures_extras_out_of_bounds_are_refused(change, field):

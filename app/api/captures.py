@@ -11,6 +11,7 @@ coach's saved mappings come in as data (:func:`app.crud.mapping_choices`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -24,7 +25,7 @@ from app.schemas import MappingName
 if TYPE_CHECKING:
     from sim.capture import Capture, Handedness
 
-CAPTURE_FIELDS = ("mapping", "left_handed", "units", "up_axis")
+CAPTURE_FIELDS = ("mapping", "left_handed", "units", "up_axis", "stated_speed", "stated_s")
 _TRUE, _FALSE = ("true", "on", "1", "yes"), ("false", "off", "0", "no")
 UP_AXES = ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
 UNITS = ("mm", "cm", "m")
@@ -50,7 +51,22 @@ FORM_PROPERTIES: dict[str, Any] = {
         "enum": list(UP_AXES),
         "description": "C3D/TRC only: the lab's vertical axis; default read off the swing",
     },
+    "stated_speed": {
+        "type": "number",
+        "exclusiveMinimum": 0,
+        "maximum": 100,
+        "description": "C3D/TRC only: a club-head speed another instrument measured (m/s, a "
+        "launch monitor's): the fit's head speed is shown beside it",
+    },
+    "stated_s": {
+        "type": "number",
+        "minimum": 0,
+        "description": "C3D/TRC only: the instant stated_speed applies to (s from the first "
+        "frame); default impact",
+    },
 }
+#: sim's names for the fields (sim.capture.import_capture), where they differ.
+_SIM_FIELDS = {"t_stated": "stated_s"}
 
 
 @dataclass(frozen=True)
@@ -61,6 +77,8 @@ class CaptureOptions:
     left_handed: bool | None = None
     units: str | None = None
     up_axis: str | None = None
+    stated_speed: float | None = None
+    stated_s: float | None = None
 
     def given(self) -> list[str]:
         return [name for name in CAPTURE_FIELDS if getattr(self, name) is not None]
@@ -88,12 +106,27 @@ def pop_options(form: dict[str, str | FilePart]) -> CaptureOptions:
             TypeAdapter(MappingName).validate_python(mapping)
         except ValidationError as exc:
             raise invalid(("body", "mapping"), exc.errors()[0]["msg"]) from None
+    numbers = {name: _number(name, values.get(name)) for name in ("stated_speed", "stated_s")}
     return CaptureOptions(
         mapping=mapping,
         left_handed=None if handed is None else handed.lower() in _TRUE,
         units=values["units"].lower() if "units" in values else None,
         up_axis=values["up_axis"].lower() if "up_axis" in values else None,
+        **numbers,
     )
+
+
+def _number(name: str, value: str | None) -> float | None:
+    """A form's number field, or a 422 naming it."""
+    if value is None:
+        return None
+    try:
+        number = TypeAdapter(float).validate_python(value)
+    except ValidationError as exc:
+        raise invalid(("body", name), exc.errors()[0]["msg"], "float_parsing") from None
+    if not math.isfinite(number):
+        raise invalid(("body", name), "expected a finite number", "finite_number")
+    return number
 
 
 def is_capture(content: bytes) -> bool:
@@ -134,9 +167,18 @@ def read_capture(
         handedness = "left" if options.left_handed else "right"
     try:
         return import_capture(
-            content, mapping, handedness, up_axis=options.up_axis, units=options.units
+            content,
+            mapping,
+            handedness,
+            up_axis=options.up_axis,
+            units=options.units,
+            stated_speed=options.stated_speed,
+            t_stated=options.stated_s,
         )
     except CaptureError as exc:
+        form_field = _SIM_FIELDS.get(exc.field or "", exc.field)
+        if form_field in ("stated_speed", "stated_s"):
+            raise invalid(("body", form_field), str(exc), "capture", field=form_field) from None
         raise invalid(("body", "file"), str(exc), "capture", field=exc.field) from None
     except (ValueError, TypeError, KeyError, IndexError, OverflowError) as exc:
         # A file sim did not foresee: still the upload's fault, and still a 4xx.

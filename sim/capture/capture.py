@@ -21,6 +21,7 @@ points as arrays takes the rest from :meth:`Capture.summary` and rebuilds with
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -51,7 +52,14 @@ from sim.capture.trc import read_trc
 from sim.gaps import gap_problem, runs
 from sim.measured import IMPACT_SPEED_S, REAL_SWING, SPEED_WEIGHT
 from sim.progress import Progress, ProgressCallback
-from sim.recording import Recording, RecordingError, SwingPlane, functional_plane, swing_plane
+from sim.recording import (
+    IMPACT_SPEED_MAX,
+    Recording,
+    RecordingError,
+    SwingPlane,
+    functional_plane,
+    swing_plane,
+)
 
 if TYPE_CHECKING:
     from sim.fit import FitResult
@@ -365,6 +373,21 @@ class Capture:
         return replace(captured, report=self.report)
 
 
+def _stated(speed: float | None, at: float | None) -> dict[str, Any] | None:
+    """A stated club-head speed and its instant as the capture keeps them, or None."""
+    if speed is None:
+        if at is not None:
+            raise CaptureError("a stated instant needs the speed stated", field="t_stated")
+        return None
+    if not (math.isfinite(speed) and 0.0 < speed <= IMPACT_SPEED_MAX):
+        raise CaptureError(
+            f"{speed!r} m/s is outside (0, {IMPACT_SPEED_MAX:g}]", field="stated_speed"
+        )
+    if at is not None and not math.isfinite(at):
+        raise CaptureError(f"{at!r} s is not a time", field="t_stated")
+    return {"speed": float(speed), "t": None if at is None else float(at)}
+
+
 def _rows(p: np.ndarray) -> list[list[float] | None]:
     return [None if not np.isfinite(row).all() else [float(v) for v in row] for row in p]
 
@@ -383,6 +406,8 @@ def import_capture(
     units: str | None = None,
     t_top: float | None = None,
     t_impact: float | None = None,
+    stated_speed: float | None = None,
+    t_stated: float | None = None,
 ) -> Capture:
     """Import a whole-swing capture (see the module).
 
@@ -391,8 +416,12 @@ def import_capture(
     names, else the first that fits; ``handedness`` ``right``/``left`` or None to read it off
     the swing; ``up_axis`` (``z``, ``-y`` ...) or None to read it; ``units`` (``mm``, ``m``)
     overriding the file's; ``t_top``/``t_impact`` (s from the first frame) overriding the
-    segmentation.  Every problem is a one-line :class:`CaptureError`.
+    segmentation; ``stated_speed`` a club-head speed another instrument stated (m/s: a launch
+    monitor's, or the capture system's report), at ``t_stated`` (s from the first frame) or at
+    impact when that is None, which a fit's speed is shown beside.  Every problem is a one-line
+    :class:`CaptureError`.
     """
+    stated = _stated(stated_speed, t_stated)
     markers = data if isinstance(data, MarkerData) else read_markers(data, units)
     if isinstance(mapping, str):
         if mapping not in BUILT_IN:
@@ -469,6 +498,13 @@ def import_capture(
         "units": markers.units,
         "labels": list(labels),
     }
+    if stated is not None:
+        if stated["t"] is not None and not 0.0 <= stated["t"] <= float(markers.t[-1]):
+            raise CaptureError(
+                f"{stated['t']!r} s is outside the capture's 0-{float(markers.t[-1]):.4f} s",
+                field="t_stated",
+            )
+        source["stated"] = stated
     t = markers.t
 
     def segmentation() -> Segmentation:
@@ -649,6 +685,14 @@ def _assemble(
     y_ball, impact_time, impact_speed = _impact(
         t, model["club"], seg, plane, origin, float(source["rate"])
     )
+    stated = source.get("stated") or {}
+    stated_time = None if stated.get("t") is None else float(stated["t"]) - seg.t_top
+    if stated_time is not None and stated_time < 0.0:
+        raise CaptureError(
+            f"the stated speed's instant {stated['t']:.4f} s is before the top at "
+            f"{seg.t_top:.4f} s",
+            field="t_stated",
+        )
     problem = gap_problem(ts, marks)
     if problem is not None:
         first = int(source["first_frame"]) + int(np.flatnonzero(down)[0])
@@ -670,8 +714,13 @@ def _assemble(
             y_ball=y_ball,
             impact_time=impact_time,
             impact_speed=impact_speed,
+            stated_speed=stated.get("speed"),
+            stated_time=stated_time,
         )
     except RecordingError as exc:
+        if exc.field in ("stated_speed", "stated_time"):
+            field = {"stated_time": "t_stated"}.get(exc.field, exc.field)
+            raise CaptureError(exc.problem, field=field) from None
         first = int(source["first_frame"]) + int(np.flatnonzero(down)[0])
         frames = None if exc.row is None else (first + exc.row - 1, first + exc.row - 1)
         labels = resolved.to_json(frame.handedness)

@@ -145,6 +145,23 @@ def import_(
         float | None,
         typer.Option("--impact", metavar="SECONDS", help="set impact (s from the first frame)"),
     ] = None,
+    stated_speed: Annotated[
+        float | None,
+        typer.Option(
+            "--stated-speed",
+            metavar="M/S",
+            help="a club-head speed another instrument measured (a launch monitor's): a fit "
+            "shows its own beside it",
+        ),
+    ] = None,
+    stated_at: Annotated[
+        float | None,
+        typer.Option(
+            "--stated-at",
+            metavar="SECONDS",
+            help="the instant --stated-speed applies to (s from the first frame; default: impact)",
+        ),
+    ] = None,
     as_json: Json = False,
 ) -> None:
     """Import a whole-swing capture: map markers, read axes and hand, find the downswing."""
@@ -158,6 +175,8 @@ def import_(
         units=units,
         t_top=top,
         t_impact=impact,
+        stated_speed=stated_speed,
+        t_stated=stated_at,
     )
     write_atomically(out, json.dumps(capture.to_json(), allow_nan=False))
     report = summary(capture)
@@ -189,6 +208,10 @@ def import_(
             hub = made["hub"]
             sigma = " and ".join(f"{s:.0f}" for s in hub["sigma_mm"])
             typer.echo(f"  hub: {hub['how']}; sigma {sigma} mm in the plane")
+        stated = capture.source.get("stated")
+        if stated:
+            when = "impact" if stated["t"] is None else f"{stated['t']:.4f} s"
+            typer.echo(f"  stated club-head speed {stated['speed']:.2f} m/s at {when}")
         typer.echo(
             f"  downswing {capture.recording.n} frames, {dropped['fitted_samples']} dropped "
             f"({dropped['frames']} in the whole capture); written to {out}"

@@ -240,6 +240,14 @@ def fit(
                 f"{measured.fitted_speed:.2f} m/s is {measured.speed_difference_percent:+.1f} %"
                 + ("" if when is None else f", its impact {1e3 * when:+.1f} ms from the capture's")
             )
+        if measured is not None and measured.stated_speed is not None:
+            at = measured.stated_time
+            typer.echo(
+                f"  stated {measured.stated_speed:.2f} m/s "
+                + ("at impact" if at is None else f"{1e3 * at:.1f} ms after the segmented top")
+                + f": the fit's head {measured.fitted_at_stated:.2f} m/s then is "
+                f"{measured.stated_difference_percent:+.1f} %"
+            )
         for name in result.free:
             sigma = result.uncertainties[name]
             flag = " *" if name in result.poorly_identified else ""

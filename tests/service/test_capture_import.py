@@ -15,6 +15,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from app.api.bodies import FORM_BLANKS
 from tests.service.test_captures import refused, upload
 
 DATA = Path(__file__).parent.parent / "data"
@@ -218,3 +219,40 @@ def test_fuzzed_mappings_and_gaps_through_the_upload_route(target, body, seed):
     else:
         assert api.rows() == before
     _stored_whole_or_refused(api, token, golfer_id, data, {"mapping": "gears"}, "gears")
+
+
+def _number_text() -> st.SearchStrategy[str]:
+    """What a form's number field may hold: numbers of every size and sign, and not numbers."""
+    return st.one_of(
+        st.floats(allow_nan=True, allow_infinity=True).map(repr),
+        st.floats(0.0, 120.0).map(lambda x: f"{x:.3f}"),
+        st.integers(-(10**30), 10**30).map(str),
+        st.text(max_size=12),
+    )
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(speed=st.none() | _number_text(), at=st.none() | _number_text())
+def test_fuzzed_stated_speeds_through_the_upload_route(target, speed, at):
+    """A stated speed and instant with the hands-and-club TRC: stored as sent (201), or refused
+    naming its own field with nothing stored (422)."""
+    api, token, golfer_id = target
+    form = {k: v for k, v in (("stated_speed", speed), ("stated_s", at)) if v is not None}
+    before = api.rows()
+    u = upload(api, token, golfer_id, NEAL.read_bytes(), name="n.trc", **form)
+    assert u.status_code in (201, 422), (u.status_code, u.text[:500])
+    event(f"stated {u.status_code}")
+    if u.status_code == 422:
+        assert api.rows() == before, u.text[:500]
+        (problem,) = u.json()["detail"]
+        assert problem["loc"][-1] in ("stated_speed", "stated_s", "file"), problem
+        return
+    cap = api.request("GET", f"/swings/{u.json()['id']}/capture", token).json()
+    for name, value in form.items():
+        given = value.strip(FORM_BLANKS)
+        assert cap[name] == (float(given) if given else None), (form, cap[name])

@@ -140,7 +140,12 @@ def test_a_fit_of_an_uploaded_capture_finds_the_noise_and_the_speed(backend_env,
         token = api.coach()
         golfer_id = api.golfer(token)["id"]
         data, capture_truth = capture("c3d-240-z")
-        swing = upload(api, token, golfer_id, data).json()
+        # A launch monitor's speed, stated 5 ms before impact: the truth's head speed then.
+        at = capture_truth.t_impact - 0.005
+        stated = _head_speed_at(at - capture_truth.t_top)
+        swing = upload(
+            api, token, golfer_id, data, stated_speed=f"{stated:.3f}", stated_s=f"{at:.6f}"
+        ).json()
         seg = api.request("GET", f"/swings/{swing['id']}/capture", token).json()["segmentation"]
         job = api.job(token, swing["id"], kind="fit", time_budget=60, restarts=1)
         done = api.wait(token, job["id"], timeout=300)
@@ -164,6 +169,22 @@ def test_a_fit_of_an_uploaded_capture_finds_the_noise_and_the_speed(backend_env,
     # segmentation's few ms (6.9 ms early on this capture) are the fit's to find; to 2 ms, the
     # wrist and face alone pinning it (a capture's shoulders set the hub, docs/model.md).
     assert abs(seg["t_top"] + fit["t_top"] - capture_truth.t_top) < 0.002
+    # The stated speed beside the fit's head speed at that instant: within 2 %, the fit's
+    # speed (1 %) and its top (2 ms at the head's 200-300 m/s² near impact, 0.5-0.6 m/s).
+    measured = fit["measured"]
+    assert measured["stated_speed"] == round(stated, 3)
+    assert measured["stated_time"] == pytest.approx(at - seg["t_top"], abs=1e-6)
+    assert abs(measured["stated_difference_percent"]) < 2.0, measured
+
+
+def _head_speed_at(t: float) -> float:
+    """G. M. Hunt's head speed t s after his top (the capture's truth)."""
+    from sim.presets import preset
+    from sim.simulate import simulate_batch
+
+    model, params = preset("gmh")
+    swing = simulate_batch(model, params, 1, t_samples=np.array([t]))
+    return float(swing.history(0)["head_speed"][0])
 
 
 # -- bad files ----------------------------------------------------------------------------------
@@ -217,6 +238,20 @@ def test_bad_capture_files_are_one_line_422s_that_store_nothing(coach):
     assert refused(api, token, golfer_id, c3d, left_handed="maybe")
     # A handedness the swing contradicts.
     assert "left" in refused(api, token, golfer_id, c3d, left_handed="true")
+    # A stated speed the form cannot take, each named by its field.
+    for form, field in (
+        ({"stated_speed": "fast"}, "stated_speed"),
+        ({"stated_speed": "nan"}, "stated_speed"),
+        ({"stated_speed": "0"}, "stated_speed"),
+        ({"stated_speed": "50", "stated_s": "-1"}, "stated_s"),
+        ({"stated_s": "2.0"}, "stated_s"),
+        ({"stated_speed": "50", "stated_s": "0.01"}, "stated_s"),  # before the top
+    ):
+        before = api.rows()
+        r = upload(api, token, golfer_id, c3d, **form)
+        assert r.status_code == 422, (form, r.text[:300])
+        assert r.json()["detail"][0]["loc"] == ["body", field], (form, r.text[:300])
+        assert api.rows() == before
     # Capture options on a CSV.
     from tests.utils.api import swing_csv
 
@@ -227,10 +262,20 @@ def test_bad_capture_files_are_one_line_422s_that_store_nothing(coach):
 def test_the_form_overrides_are_applied(coach):
     api, token, golfer_id = coach
     c3d, truth = capture("c3d-240-z")
-    swing = upload(api, token, golfer_id, c3d, left_handed="false", up_axis="z", units="mm")
+    swing = upload(
+        api,
+        token,
+        golfer_id,
+        c3d,
+        left_handed="false",
+        up_axis="z",
+        units="mm",
+        stated_speed="51.2",
+    )
     assert swing.status_code == 201, swing.text[:300]
     cap = api.request("GET", f"/swings/{swing.json()['id']}/capture", token).json()
     assert (cap["handedness"], cap["up_axis"], cap["units"]) == ("right", "+z", "mm")
+    assert (cap["stated_speed"], cap["stated_s"]) == (51.2, None)
     assert abs(cap["segmentation"]["t_impact"] - truth.t_impact) < 0.001
 
 

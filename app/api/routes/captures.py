@@ -19,6 +19,7 @@ def capture_public(row: SwingCapture) -> CapturePublic:
     """A stored capture as the API shows it (everything but the trajectories)."""
     summary = row.summary
     frame = summary["frame"]
+    stated = summary["source"].get("stated") or {}
     return CapturePublic(
         swing_id=row.swing_id,
         format=row.format,
@@ -42,6 +43,8 @@ def capture_public(row: SwingCapture) -> CapturePublic:
         hub_estimate=summary.get("report", {}).get("hub"),
         phi=summary["plane"]["phi"],
         plane_residual_mm=summary["plane"]["plane_residual_mm"],
+        stated_speed=stated.get("speed"),
+        stated_s=stated.get("t"),
     )
 
 
