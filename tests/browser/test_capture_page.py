@@ -31,13 +31,18 @@ def _n_samples(service, swing_id: int) -> int:
         return swing.n_samples
 
 
-def _upload(page, service, path: Path, label: str, **selects: str) -> int:
-    """Upload a capture through the golfer page's form (selects by id); the new swing's id."""
+def _upload(
+    page, service, path: Path, label: str, fills: dict[str, str] | None = None, **selects: str
+) -> int:
+    """Upload a capture through the golfer page's form (selects and fields by id); the new
+    swing's id."""
     page.set_viewport_size({"width": 1440, "height": 900})
     page.goto(f"{service.base}/dashboard/golfers/{service.golfer_id}")
     page.set_input_files("#file", str(path))
     for name, value in selects.items():
         page.select_option(f"#{name}", value)
+    for name, value in (fills or {}).items():
+        page.fill(f"#{name}", value)
     page.fill("#label", label)
     with page.expect_response(lambda r: r.request.method == "POST") as response:
         page.click("#upload button[type=submit]")
@@ -143,6 +148,42 @@ def test_a_real_capture_fitted_shows_the_speed_it_measured(logged_in, service, s
         assert page.locator("#fit-warning").is_visible()
         # The top of the page, 1440 × 900: the figures, the warning, the positions chart.
         shot = shots / "swing-gears-1440.png"
+        page.screenshot(path=str(shot))
+        assert shot.stat().st_size < 400_000
+    finally:
+        with service.api() as api:
+            api.delete(f"/swings/{swing_id}").raise_for_status()
+
+
+def test_a_stated_speed_entered_with_a_capture_is_shown_beside_the_fit(logged_in, service, shots):
+    """Rob Neal's hands-and-club swing uploaded with the club-head speed its sheet states at
+    its impact sample, typed into the form as a coach types a launch monitor's: after the
+    worker's fit the swing page sets the stated speed beside the fit's head speed at that
+    instant, with the difference (the API's own figures, to the page's rounding)."""
+    import json
+
+    from tests.utils.browser import run_job
+
+    data = Path(__file__).parent.parent / "data"
+    meta = json.loads((data / "neal_TW_wiffle.json").read_text())
+    page = logged_in
+    stated = {
+        "stated_speed": f"{meta['club_head_speed_mps']:.2f}",
+        "stated_s": f"{meta['events_s']['I']:.6f}",
+    }
+    swing_id = _upload(page, service, data / "neal_TW_wiffle.trc", "Neal, driver", stated)
+    try:
+        with service.api() as api:
+            fit = run_job(api, swing_id, {"kind": "fit"}, timeout=600)
+        measured = fit["measured"]
+        assert measured["stated_speed"] == round(meta["club_head_speed_mps"], 2)
+        page.goto(f"{service.base}/dashboard/swings/{swing_id}")
+        assert page.locator("#stated-speed").inner_text() == "51.19 m/s"
+        said = page.locator("#stated-difference").inner_text()
+        assert f"{measured['fitted_at_stated']:.2f} m/s" in said
+        assert f"{measured['stated_difference_percent']:+.1f} %" in said
+        assert page.locator("#measured-speed").is_visible()
+        shot = shots / "swing-neal-1440.png"
         page.screenshot(path=str(shot))
         assert shot.stat().st_size < 400_000
     finally:
