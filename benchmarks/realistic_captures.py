@@ -20,9 +20,13 @@ its strengths still off, a bias of the capture against the model.  Columns: RMS 
 ``held`` again with N more rounds of global starts (the deeper search a caller may ask for),
 its simulations and time as ratios of the plain fit's in this process.  ``--ablate GOLFER``
 fits that golfer's captures with each part of REALISTIC switched off, and each alone.
+``--acromion GOLFER`` fits only that golfer's ``held`` captures, the hub first moved by 0, 1
+and 2 × the acromion markers' skin offset (known here: the import takes the markers' midpoint
+for the hub, 15 mm above the joints' centre), to see whether the cost would choose the right
+offset and what it does to the strengths.
 
     python benchmarks/realistic_captures.py [--seeds 1 2] [--restarts N] [--ablate GOLFER]
-                                            [--json]
+                                            [--acromion GOLFER] [--json]
 """
 
 from __future__ import annotations
@@ -36,6 +40,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np
 
 from sim.capture import fit_capture, import_capture
 from sim.capture.synthetic import REALISTIC, Realism, synthetic_capture
@@ -54,12 +60,24 @@ def starts(params: dict[str, float]) -> dict[str, dict[str, float] | None]:
 
 
 def one_fit(
-    golfer: str, seed: int, start: str, realism: Realism = REALISTIC, restarts: int = 0
+    golfer: str,
+    seed: int,
+    start: str,
+    realism: Realism = REALISTIC,
+    restarts: int = 0,
+    acromion: float = 0.0,
 ) -> dict[str, Any]:
+    """One fit; ``acromion`` × the acromion markers' known skin offset taken off the hub."""
     model, params = preset(golfer)
     md, truth = synthetic_capture(model, params, rate=240.0, seed=seed, realism=realism)
     assert truth.params is not None
-    recording = import_capture(md).recording
+    capture = import_capture(md)
+    recording = capture.recording
+    if acromion and recording.hub is not None:
+        up = np.array([0.0, 0.0, realism.skin_m])  # the synthetic capture's lab is z-up
+        to_plane = capture.plane.project
+        skin = to_plane(capture.frame.to_model(up)) - to_plane(capture.frame.to_model(0 * up))
+        recording = dataclasses.replace(recording, hub=recording.hub - acromion * skin)
     speed = simulate(model, truth.params).impact_speed
     t0 = time.perf_counter()
     result = fit_capture(recording, model, start=starts(params)[start], restarts=restarts)
@@ -70,6 +88,7 @@ def one_fit(
         "seed": seed,
         "start": start,
         "restarts": restarts,
+        "acromion": acromion,
         "rms_mm": result.rms_residual_mm,
         "cost": result.cost,
         **{f"{s}_err": 100.0 * (p[s] / params[s] - 1.0) for s in STRENGTHS},
@@ -104,6 +123,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--restarts", type=int, default=0, metavar="N")
     ap.add_argument("--ablate", choices=GOLFERS, default=None, metavar="GOLFER")
+    ap.add_argument("--acromion", choices=GOLFERS, default=None, metavar="GOLFER")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows: list[dict[str, Any]] = []
@@ -115,6 +135,12 @@ def main() -> None:
 
     if not args.json:
         print(HEADER)
+    if args.acromion:
+        for seed in args.seeds:
+            for k in (0.0, 1.0, 2.0):
+                r = one_fit(args.acromion, seed, "held", acromion=k)
+                show(f"{args.acromion} seed {seed}, hub − {k:g} × skin", r)
+        return
     for golfer in GOLFERS:
         for seed in args.seeds:
             # B. J. Hunt's body is not the standard man's; the others' is, so "own" is "held".

@@ -60,8 +60,8 @@ ADVICE = "fit a session with elementary swings to identify his body, or give his
 #: held-body note is a false alarm on these captures").
 CAPTURE_CAVEAT = (
     "On a 3-D capture, what taking the swing into one plane leaves (the hub's travel, the hands' "
-    "own plane, skin markers, a bending elbow) raises this test too: it was raised on every "
-    "realistic synthetic capture of the standard man tried, so a session is the surer word"
+    "own plane, skin markers, a bending elbow) raises this test too: it was raised on two of "
+    "four realistic synthetic captures of the standard man tried, so a session is the surer word"
 )
 
 

@@ -46,6 +46,7 @@ from sim.arm_torque import build_up, same_history
 from sim.body_check import BODY, BodyNote, assess_body, body_assumed, delta_chi2
 from sim.fit_quality import FitWarning, assess
 from sim.measured import (
+    REAL_SWING,
     REAL_SWING_KEEP,
     Comparison,
     compare,
@@ -99,6 +100,9 @@ RANGES: dict[str, tuple[float, float, float]] = {
     "e_wz": (-0.05, 0.05, 0.01),
     "e_ay": (-0.05, 0.05, 0.01),
     "e_az": (-0.05, 0.05, 0.01),
+    # How far the recorded hub sits above n0 in the plane (sim.models.HUB_OFFSET): markers on
+    # the acromions sit on top of the shoulder joints, never below them.
+    "hub_ez": (0.0, 0.06, 0.01),
 }
 ARM_CLUB_RANGES = {**RANGES, "tau_a1": (-2.0e4, 6.0e4, 500.0), "tau_a2": (-2.0e5, 2.0e5, 1000.0)}
 
@@ -621,6 +625,7 @@ def fit(
     if unknown:
         raise ParameterError(f"{unknown[0]!r} cannot be freed in a {m.name} fit")
     names = FREE[m.name] + tuple(extra_free)
+    real_swing = any(n in REAL_SWING for n in extra_free)
     if t_top_window > 0.0:
         names += (T_TOP,)
         ranges[T_TOP] = (-t_top_window, t_top_window, T_TOP_SCALE)
@@ -693,7 +698,7 @@ def fit(
                     x_best, cost_best = X[0], float(costs[0])
                 raise BudgetExpired
             x_round, c_round = X[0], float(costs[0])
-            if restarts and not extra_free:
+            if restarts and not real_swing:
                 # A round's winner after the batch's few iterations need not lie in the lowest
                 # of the rounds' basins: converged, a cheaper-looking winner can end far above
                 # another's (B. J. Hunt's realistic capture, docs/model.md).  So with rounds
@@ -716,9 +721,11 @@ def fit(
             tracker.report(0.05 + 0.6 * (round_ + 1) / (1 + restarts), ev.message, cost_best)
 
         if extra_free:
-            # A real swing's freedoms, from a grid of their values about the best so far (the
-            # global stage held them at their starts); t_top held, one batch an iteration.
-            ev.fraction, ev.message = 0.66, "a real swing's freedoms"
+            # A real swing's freedoms (and the recorded hub's offset), from a grid of their
+            # values about the best so far (the global stage held them at their starts); t_top
+            # held, one batch an iteration.
+            ev.fraction = 0.66
+            ev.message = "a real swing's freedoms" if real_swing else "the recorded hub's offset"
             k = len(FREE[m.name]) + len(extra_free)
             real = full.subspace(full.names[:k])
 
@@ -739,7 +746,7 @@ def fit(
             ends.extend(zip(costs, place(X)))
             stages.append(
                 {
-                    "stage": "real swing",
+                    "stage": "real swing" if real_swing else "hub offset",
                     "starts": len(X0),
                     "cost": float(costs[0]),
                     "n_simulations": ev.n_simulations,

@@ -122,6 +122,14 @@ HUB: dict[str, Param] = {
     },
 }
 HUB_NAMES = tuple(HUB)
+#: Where the recorded hub sits off n0 (m, in the plane): a hub taken from markers on the
+#: acromions lies above the shoulders' centre of turn, and the path n0 follows is the recorded
+#: one less this (docs/model.md, "The recorded hub's offset").  Zero unless set or fitted
+#: (a capture's fit frees hub_ez: sim.capture.HUB_LIFT).
+HUB_OFFSET: dict[str, Param] = {
+    "hub_ey": Param("m", "recorded hub's offset from n0, y (the hub path less it is n0's)", 0.0),
+    "hub_ez": Param("m", "recorded hub's offset from n0, z (the hub path less it is n0's)", 0.0),
+}
 
 COMMON: dict[str, Param] = {
     "phi": Param("rad", "inclination of the swing plane to the vertical", None, 0.0, math.pi / 2),
@@ -133,6 +141,7 @@ COMMON: dict[str, Param] = {
     "lam": _positive("1/s", "tanh switch-rate parameter λ", 100.0),
     "t_max": _positive("s", "longest downswing simulated before giving up on impact", 1.0),
     **HUB,
+    **HUB_OFFSET,
 }
 
 
@@ -266,9 +275,11 @@ def _hub_path(p: Mapping[str, ArrayLike], rows: np.ndarray) -> None:
         raise ParameterError(f"parameter {missing[0]!r} is required with a hub path (hub_dt)")
     rows[:, G_HUB_IDT] = 1.0 / np.asarray(p["hub_dt"])
     rows[:, G_HUB_OFF] = np.asarray(p["hub_t0"]) - np.asarray(p["hub_ta"])
+    # The spline's weights sum to one, so moving every control point moves the path whole.
+    ey, ez = p.get("hub_ey", 0.0), p.get("hub_ez", 0.0)
     for k in range(HUB_POINTS):
-        rows[:, G_HUB_Y + k] = p[f"hub_y{k}"]
-        rows[:, G_HUB_Z + k] = p[f"hub_z{k}"]
+        rows[:, G_HUB_Y + k] = np.asarray(p[f"hub_y{k}"]) - ey
+        rows[:, G_HUB_Z + k] = np.asarray(p[f"hub_z{k}"]) - ez
 
 
 def _body(

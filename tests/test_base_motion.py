@@ -60,6 +60,22 @@ def test_a_still_hub_path_is_the_fixed_hub_bit_for_bit():
         assert np.array_equal(still.history["head_y"], plain.history["head_y"])
 
 
+def test_the_recorded_hubs_offset_moves_the_swing_whole():
+    """hub_ez e: n0 follows the recorded path less e, so every point sits e lower and the
+    swing is the same (angles and speeds to rounding, 1e-12: the control points less e are
+    the same spline less e, its acceleration unchanged)."""
+    model, params = preset("gmh")
+    plain = simulate(model, {**params, **PATH}, sample=0.01)
+    lifted = simulate(model, {**params, **PATH, "hub_ez": 0.02}, sample=0.01)
+    assert lifted.impact_time == pytest.approx(plain.impact_time, abs=1e-12)
+    assert lifted.impact_speed == pytest.approx(plain.impact_speed, abs=1e-12)
+    for name in ("theta_shoulders", "theta_arm", "theta_grip", "head_y", "wrist_y"):
+        assert np.allclose(lifted.history[name], plain.history[name], rtol=0, atol=1e-12), name
+    for name in ("head_z", "wrist_z", "shoulder_z"):
+        moved = np.asarray(lifted.history[name]) - np.asarray(plain.history[name])
+        assert np.allclose(moved, -0.02, rtol=0, atol=1e-12), name
+
+
 def test_the_spline_follows_a_smooth_path_and_stills_a_noisy_one():
     rows = get_model("shoulder-arm-club").rows({**preset("gmh")[1], **PATH})
     along = hub_track(rows, T)[0, :, :2]

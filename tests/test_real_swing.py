@@ -11,12 +11,12 @@ What is checked, with the tolerances and their reasons:
   impact and that speed; the import's own tests check the rest;
 - a fit of each real capture: the paper's model leaves more than 10 mm (it does not describe a
   real swing), so the fit frees a real swing's freedoms, and they take at least 55, 35 and 55 % off the
-  RMS (measured: 73, 67 and 80 % for the GEARS iron, the GEARS driver and the hands-and-club
+  RMS (measured: 78, 55 and 80 % for the GEARS iron, the GEARS driver and the hands-and-club
   swing); the fitted impact is the capture's to within 2 ms (a frame is 2.8-4.2 ms) and the
   speed within 10 % of the measured one: guards at what the fits measured (docs/model.md's
   table), not the goal;
 - the goal, an RMS of at most 10 mm and the fitted speed within 3 % of the measured, is met
-  (measured 6.8, 7.9 and 5.0 mm; -0.7, -1.6 and +0.8 %, the best of fit_capture's four tries;
+  (measured 5.0, 7.8 and 5.0 mm; -0.5, -1.4 and +0.8 %, the best of fit_capture's four tries;
   the speed of the last frames is data
   of a capture's fit, sim.measured.SPEED_WEIGHT), and the hands-and-club swing's fitted impact
   is within 5 ms of its impact sample (measured 4.7 ms: the segmented impact, where the face
@@ -26,27 +26,24 @@ What is checked, with the tolerances and their reasons:
 - realistic synthetic captures (sim.capture.synthetic.REALISTIC: 12 cm of hub travel, hands'
   plane 7° steeper and 5 cm off, 15 mm skin markers, elbow bent 20° at the top, the trail
   shoulder occluded, 3 mm noise, 240 Hz; benchmarks/realistic_captures.py measures them) of
-  G. M. Hunt and G. Wolstenholme: the impact speed within 1 % of the truth and the wrist's
-  strength within 5 % (the paper golfers' identification tolerances), the shoulders' and arms'
-  within 12 % (a guard at what the fits measure); within the goal's 5 % they are not (strict
-  xfails), G. M. Hunt's +7.4 and +5.9 %, G. Wolstenholme's +9.9 and +11.6 % (a single try's
-  first basin had -0.8 and +1.9 %; the best of four +4.6 and +8.8 %, where the truth's start
-  ends too, at cost 1384; the probe of the arm torque's branches now reaches a lower minimum
-  still, 1069, further from the truth): a bias of the capture against the model, not the
-  search;
+  G. M. Hunt and G. Wolstenholme, the recorded hub's lift fitted (sim.capture.HUB_LIFT): the
+  impact speed within 1 % of the truth and the strengths within 5 % (the paper golfers'
+  identification tolerances; measured τ_smx -1.6 and -1.8 %, τ_amx +3.6 and +4.1 %, the speed
+  +0.29 and -0.28 %), the shoulders' and arms' also within a 12 % guard, and the lift within
+  5-40 mm (measured 21-27 mm; the markers sit 12 mm above the joints in the plane);
 - B. J. Hunt's realistic capture with the standard man's body held (the fit's default) ends
-  -15 % and +282 % off, and the held-body note says the body is wrong (Δχ² 165); given his own
-  body his speed comes back within 1 % and τ_wmx within 5 % (measured -0.2 and +1.0 %), τ_smx
-  within 10 % (+4.6 %), and τ_amx, +11.6 % (started from the truth: the same minimum, τ_a1 at its
-  bound), not within the goal's 5 % (strict xfail);
+  -14 % and +282 % off, and the held-body note says the body is wrong (Δχ² 47.5); given his own
+  body his speed comes back within 1 % and τ_wmx within 5 % (measured -0.2 and +0.8 %), τ_smx
+  within 10 % (+0.4 %), and τ_amx, -6.6 % (at a lower cost than the truth's start ends at),
+  not within the goal's 5 % (strict xfail);
 - a deeper search (``restarts``) ends no worse than the plain one: B. J. Hunt's realistic
-  capture with the standard man held, 3329 with one more round against 10 174 before each
-  round's winner was converged (the plain fit 4454: docs/model.md);
+  capture with the standard man held, 1866 with one more round against the plain fit's 2409
+  (10 174 against 4454 before each round's winner was converged: docs/model.md);
 - the held-body note on realistic captures of golfers whose body is the standard man's is a
-  false alarm (G. M. Hunt Δχ² 25.8 against the limit 13.3; strict xfail): the capture's
+  false alarm (G. M. Hunt Δχ² 23.9 against the limit 13.3; strict xfail): the capture's
   distortions, not the body, are what the score test sees;
-- without the hub's path (the fit taking the hub as fixed) G. Wolstenholme's arm comes out
-  outside 5 % (measured +35 %, against +11.6 % with it).
+- without the hub's path (the fit taking the hub as fixed, and so no lift to fit) G.
+  Wolstenholme's arm comes out outside 5 % (measured +35 %).
 """
 
 from __future__ import annotations
@@ -74,8 +71,8 @@ CAPTURES = {
 }
 
 
-#: What a real swing's freedoms leave of the paper's model's RMS, at most (measured: 0.27 of
-#: 25.0 mm, 0.33 of 23.6 mm, 0.20 of 25.2 mm).
+#: What a real swing's freedoms leave of the paper's model's RMS, at most (measured: 0.22 of
+#: 23.2 mm, 0.45 of 17.2 mm, 0.20 of 25.2 mm).
 GAIN = {"gears iron": 0.45, "gears driver": 0.65, "neal": 0.45}
 
 
@@ -219,6 +216,10 @@ def _realistic(golfer: str, own_body: bool = False, restarts: int = 0):
 def _recovered(golfer: str, rel: float, own_body: bool = False) -> None:
     params, speed, result = _realistic(golfer, own_body)
     assert result.impact_speed == pytest.approx(speed, rel=0.01)
+    # The acromion markers sit 15 mm above the joints (12 mm of it in the plane), and the
+    # bending elbow lifts the wrist point too: the fitted lift is within 5-40 mm (measured
+    # 21-27 mm on seeds 1 and 2).
+    assert 0.005 < result.parameters["hub_ez"] < 0.04
     assert result.parameters["tau_wmx"] == pytest.approx(params["tau_wmx"], rel=0.05)
     for name in ("tau_smx", "tau_amx"):
         assert result.parameters[name] == pytest.approx(params[name], rel=rel), name
@@ -229,27 +230,7 @@ def test_a_realistic_synthetic_capture_gives_back_its_golfer(golfer):
     _recovered(golfer, 0.12)
 
 
-@pytest.mark.parametrize(
-    "golfer",
-    [
-        pytest.param(
-            "gmh",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="measured: tau_smx +7.4 %, tau_amx +5.9 %, the same minimum from the "
-                "truth (a bias, not the search): docs/model.md",
-            ),
-        ),
-        pytest.param(
-            "gw",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="measured: tau_smx +9.9 %, tau_amx +11.6 %, a lower minimum (cost 1069) "
-                "than the truth's start ends in (1384): a bias, not the search: docs/model.md",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("golfer", ["gmh", "gw"])
 def test_a_realistic_synthetic_capture_gives_back_its_strengths_to_the_goal(golfer):
     _recovered(golfer, 0.05)
 
@@ -261,7 +242,7 @@ def bjh_held():
 
 def test_b_j_hunts_realistic_capture_with_the_standard_man_held_says_so(bjh_held):
     """His body is not the standard man's (I_s, I_a 31 %, M_a 18 % larger): the strengths the
-    fit holds it with are off (measured τ_smx -15 %, τ_amx +282 %), and the note says why, with
+    fit holds it with are off (measured τ_smx -14 %, τ_amx +282 %), and the note says why, with
     the caveat a capture's note carries."""
     params, _, result = bjh_held
     assert abs(result.parameters["tau_smx"] / params["tau_smx"] - 1.0) > 0.05
@@ -281,8 +262,8 @@ def test_b_j_hunts_realistic_capture_with_his_own_body():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured with his own body: tau_smx +4.6 %, tau_amx +11.6 % (τ_a1 at its bound), "
-    "the same minimum from the truth: docs/model.md",
+    reason="measured with his own body: tau_smx +0.4 %, tau_amx -6.6 %, at a lower cost than "
+    "the truth's start ends at (1016 against 1047, there +0.7 and -1.9 %): docs/model.md",
 )
 def test_b_j_hunts_realistic_capture_gives_back_his_strengths_to_the_goal():
     _recovered("bjh", 0.05, own_body=True)
@@ -291,7 +272,7 @@ def test_b_j_hunts_realistic_capture_gives_back_his_strengths_to_the_goal():
 def test_a_deeper_search_ends_no_worse(bjh_held):
     """Each round's winner is converged before the rounds are compared (sim.fit): the batch's
     best after its few iterations converged before to 10 174 with one more round, against the
-    plain fit's 4454; now 3329."""
+    plain fit's 4454; now 1866 against 2409."""
     _, _, plain = bjh_held
     _, _, deeper = _realistic("bjh", restarts=1)
     assert deeper.cost <= plain.cost * (1 + 1e-9)
@@ -300,7 +281,7 @@ def test_a_deeper_search_ends_no_worse(bjh_held):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: Δχ² 25.8 (the limit 13.3): the capture's distortions, not the body: "
+    reason="measured: Δχ² 23.9 (the limit 13.3): the capture's distortions, not the body: "
     "docs/model.md",
 )
 def test_a_realistic_capture_of_a_standard_man_carries_no_body_note():
@@ -313,5 +294,5 @@ def test_without_the_hubs_path_the_arm_is_misread():
     md, _ = synthetic_capture(model, params, rate=240.0, seed=1, realism=REALISTIC)
     recording = import_capture(md).recording
     fixed = fit_capture(dataclasses.replace(recording, hub=None), model)
-    # Measured +35 % (with the path +11.6 %): outside the goal's 5 %.
+    # Measured +35 % (with the path +4.1 %): outside the goal's 5 %.
     assert abs(fixed.parameters["tau_amx"] / params["tau_amx"] - 1.0) > 0.05

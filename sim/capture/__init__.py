@@ -5,6 +5,7 @@ is the downswing a fit takes; ``sniff(data)`` tells the formats apart by content
 """
 
 from sim.capture.capture import (
+    HUB_LIFT,
     T_TOP_WINDOW,
     Capture,
     fit_capture,
@@ -19,6 +20,7 @@ from sim.capture.sniff import sniff
 
 __all__ = [
     "BUILT_IN",
+    "HUB_LIFT",
     "T_TOP_WINDOW",
     "Capture",
     "CaptureError",

@@ -78,6 +78,10 @@ REAL_SWING_RESTARTS = 1
 #: rounding: one seed alone left the three real captures' RMS anywhere between 5.5 and 39 mm
 #: (docs/model.md, "A real swing's fit takes the best of four").
 TRIES = 4
+#: What a capture's fit frees of the recorded hub's offset from n0 (sim.models.HUB_OFFSET):
+#: its height in the plane, markers on the acromions lying above the shoulder joints.  Freed
+#: across the plane too, it followed the capture's other distortions (docs/model.md).
+HUB_LIFT = ("hub_ez",)
 
 
 def fit_capture(
@@ -161,6 +165,9 @@ def _fit_once(
     from sim.fit_quality import RMS_MM
 
     t0 = time.monotonic()
+    # A hub measured from markers on top of the shoulders sits above the centre of their turn:
+    # how far is fitted (docs/model.md, "The recorded hub's offset").
+    hub = HUB_LIFT if recording.hub is not None and model == "shoulder-arm-club" else ()
     first = fit(
         recording,
         model,
@@ -168,6 +175,7 @@ def _fit_once(
         progress=_share(progress, 0.0, 0.5),
         time_budget=time_budget,
         t_top_window=T_TOP_WINDOW,
+        extra_free=hub,
         speed_weight=SPEED_WEIGHT,
         **options,
     )
@@ -185,7 +193,7 @@ def _fit_once(
         progress=_share(progress, 0.5, 1.0),
         time_budget=left,
         t_top_window=T_TOP_WINDOW,
-        extra_free=tuple(REAL_SWING),
+        extra_free=(*REAL_SWING, *hub),
         speed_weight=SPEED_WEIGHT,
         **deeper,
     )
