@@ -590,20 +590,22 @@ def fit(
     keeps whichever start the data prefer.  ``seed`` scrambles the global stage's starts (the
     fit is deterministic); ``restarts`` adds rounds of the global stage, each from ``STARTS``
     fresh starts, for a deeper search, each round's winner converged before the rounds are
-    compared (without ``extra_free``), so that it ends no worse than the first round alone.
+    compared (unless a real swing's freedoms are free), so that it ends no worse than the first
+    round alone.
     ``shoulder_impact`` θ_s* (rad) and ``shoulder_weight`` w (mm/rad): the constraint term
-    (shoulder-arm-club).  ``t_top_window`` (s): when positive,
-    the model's t = 0 is fitted as ``t_top`` within ± the window about the recording's t = 0 (see the
-    module); 0 takes the recording's t = 0 as the top.  ``extra_free`` frees more parameters
-    (those of RANGES: a real swing's, :data:`sim.measured.REAL_SWING`) in the local stages, from
-    their start values.  ``assumed_body``: whether the held body is an assumed one (the standard
-    man scaled) rather than the golfer's identified one; None: assumed unless ``start`` gives
-    it (:func:`sim.body_check.body_assumed`).  An assumed body is tested against the swing, and
-    the result carries the held-body note when the swing rejects it.  ``speed_weight`` (mm per
-    m/s, shoulder-arm-club): when positive, the face's speeds over the recording's last frames
-    before its impact (:func:`sim.measured.late_speeds`) are data too, rows w (v_model − v) read
-    from the model's positions at the same samples.  On budget expiry the best fit so far is
-    returned with ``stopped_early``; cancelling raises :class:`sim.progress.Cancelled`.
+    (shoulder-arm-club).  ``t_top_window`` (s): when positive, the model's t = 0 is fitted as
+    ``t_top`` within ± the window about the recording's t = 0 (see the module); 0 takes the
+    recording's t = 0 as the top.  ``extra_free`` frees more parameters (those of RANGES: a real
+    swing's, :data:`sim.measured.REAL_SWING`, and a capture hub's lift, ``hub_ez``) in the local
+    stages, from their start values.  ``assumed_body``: whether the held body is an assumed one
+    (the standard man scaled) rather than the golfer's identified one; None: assumed unless
+    ``start`` gives it (:func:`sim.body_check.body_assumed`).  An assumed body is tested against
+    the swing, and the result carries the held-body note when the swing rejects it.
+    ``speed_weight`` (mm per m/s, shoulder-arm-club): when positive, the face's speeds over the
+    recording's last frames before its impact (:func:`sim.measured.late_speeds`) are data too,
+    rows w (v_model − v) read from the model's positions at the same samples.  On budget expiry
+    the best fit so far is returned with ``stopped_early``; cancelling raises
+    :class:`sim.progress.Cancelled`.
     """
     t0 = time.monotonic()
     if not isinstance(recording, Recording):
