@@ -80,7 +80,7 @@ REAL_SWING_RESTARTS = 1
 TRIES = 4
 #: What a capture's fit frees of the recorded hub's offset from n0 (sim.models.HUB_OFFSET):
 #: its height in the plane, markers on the acromions lying above the shoulder joints.  Freed
-#: across the plane too, it followed the capture's other distortions (docs/model.md).
+#: along the plane's y too, it followed the capture's other distortions (docs/model.md).
 HUB_LIFT = ("hub_ez",)
 
 
